@@ -10,12 +10,20 @@ OMP/OPENBLAS/MKL_NUM_THREADS set (NumPy's BLAS reads them only at import; torch 
 
 - numpy: NumPy TD3 updates per second,
 - torch: the torch backend's updates per second on CPU (if torch is installed),
-- matmul: the exact gemms of the NumPy update (:func:`td3_gemms`), timed alone.
+- matmul: the exact matrix products of the NumPy update (:func:`td3_gemms`), timed alone and
+  computed as the update computes them (:func:`dgcrl_ref.mlp.matmul_into`),
+- optimizer: the update's Adam steps and Polyak averages alone (per update: one critic step,
+  and every ``policy_delay``-th update one actor step and one Polyak average).
 
 "achieved" = matmul FLOPs of one update x NumPy updates/s; "fraction" = achieved / matmul rate,
 the share of the update's time spent in matrix products. Short runs of the three parts alternate
 (``--repeats``) and the best of each counts, so that load from other processes disturbs the
 comparison as little as possible.
+
+A second table splits one update's time: matmul and optimizer as timed alone, and the rest
+(the elementwise passes over activations -- bias, LayerNorm, ReLU, heads, loss -- and the cost
+per NumPy call). It also prints how much the rest would have to shrink for the update to reach
+60% of the matmul rate (issue #2's target).
 
 For a preset's own shapes a fourth part, rollout, times one ``NumpyTD3.act`` on a single
 observation (with exploration noise) and one step of the preset's environment, and the table is
@@ -75,7 +83,8 @@ def td3_gemms(obs: int, act: int, hidden: tuple[int, ...], batch: int, policy_de
                 gemms.append(("dx", batch, sizes[i], sizes[i + 1]))
         return gemms
 
-    critic_update = forward(actor) + 3 * forward(critic) + 2 * backward(critic, True, False)
+    # per critic update: pi'(s'), Q1' and Q2'(s', a'), Q1 and Q2(s, a) forward; Q1, Q2 backward
+    critic_update = forward(actor) + 4 * forward(critic) + 2 * backward(critic, True, False)
     actor_update = forward(actor) + forward(critic) + backward(critic, False, True) + backward(actor, True, False)
     return policy_delay * critic_update + actor_update
 
@@ -100,6 +109,7 @@ def _worker(args) -> float | tuple[float, float]:
     pools (OpenBLAS, OpenMP) spin-wait and would starve each other on few cores.
     The "rollout" part returns (act, env step) in seconds per call instead."""
     from dgcrl_ref.learner import Batch, TD3Config
+    from dgcrl_ref.mlp import matmul_into
 
     rng = np.random.default_rng(0)
     config = TD3Config(hidden=tuple(args.hidden), layer_norm=args.layer_norm, dtype=args.dtype)
@@ -112,9 +122,11 @@ def _worker(args) -> float | tuple[float, float]:
 
         def run():
             for a, b, out in operands:
-                np.matmul(a, b, out=out)
+                matmul_into(a, b, out)
 
         return _best_rate(run, 1, args.seconds)  # actor cycles per second
+    if args.part == "optimizer":
+        return _optimizer_rate(args, config, rng)
     if args.part == "torch":
         import torch
 
@@ -140,6 +152,32 @@ def _worker(args) -> float | tuple[float, float]:
             learner.update(batch)
 
     return _best_rate(run, len(batches), args.seconds)
+
+
+def _optimizer_rate(args, config, rng: np.random.Generator) -> float:
+    """Updates per second if an update were only its Adam steps and Polyak average."""
+    from dgcrl_ref.learner import Batch
+    from dgcrl_ref.td3 import NumpyTD3
+
+    learner = NumpyTD3(args.obs, args.act, 1.0, config, rng)
+    B, delay = args.batch, config.policy_delay
+    batch = Batch(
+        obs=rng.standard_normal((B, args.obs)),
+        action=rng.uniform(-1, 1, (B, args.act)),
+        reward=rng.standard_normal(B),
+        next_obs=rng.standard_normal((B, args.obs)),
+        terminated=np.zeros(B),
+    )
+    for _ in range(delay):  # real gradients in both optimisers' buffers
+        learner.update(batch)
+
+    def run():
+        for _ in range(delay):
+            learner.critic_optimizer.step()
+        learner.actor_optimizer.step()
+        learner._polyak_update()
+
+    return _best_rate(run, delay, args.seconds)
 
 
 def _rollout_costs(args, config, rng: np.random.Generator) -> tuple[float, float]:
@@ -196,7 +234,7 @@ def _run_part(args, threads: int, part: str, seconds: float) -> list[float]:
 
 def _measure(args, threads: int) -> dict:
     """Alternate short subprocess runs of the parts and keep each part's best (load noise)."""
-    parts = ["numpy", "torch", "matmul"] if importlib.util.find_spec("torch") else ["numpy", "matmul"]
+    parts = ["numpy", "matmul", "optimizer"] + (["torch"] if importlib.util.find_spec("torch") else [])
     best = dict.fromkeys(parts, 0.0)
     for _ in range(args.repeats):
         for part in parts:
@@ -215,6 +253,7 @@ def _measure(args, threads: int) -> dict:
         "torch": best.get("torch"),
         "flops_per_update": flops_per_update,
         "matmul_gflops": best["matmul"] * flops_per_update * delay / 1e9,
+        "optimizer": best["optimizer"],  # updates/s of the Adam and Polyak part alone
         "rollout": rollout,  # (act, env step) seconds, or None
     }
 
@@ -241,6 +280,7 @@ def _table(args, results: list[dict]) -> str:
             f"{r['threads']:>7} {r['numpy']:12.1f} {torch_rate} {ratio} "
             f"{achieved:14.1f} {r['matmul_gflops']:12.1f} {achieved / r['matmul_gflops']:9.2f}"
         )
+    lines += _split_table(results)
     preset = RUN_PRESETS[args.preset]
     episodes = get_preset(preset).episodes
     for r in results:
@@ -258,6 +298,29 @@ def _table(args, results: list[dict]) -> str:
     return "\n".join(lines)
 
 
+TARGET_FRACTION = 0.6
+"""Issue #2: the NumPy update should reach 60% of the matmul rate."""
+
+
+def _split_table(results: list[dict]) -> list[str]:
+    """One update's milliseconds: matmul and optimizer timed alone, the rest by difference."""
+    lines = [
+        f"{'threads':>7} {'ms/update':>10} {'matmul':>8} {'optimizer':>10} {'rest':>8}   "
+        f"rest at {TARGET_FRACTION:.0%} of the matmul rate"
+    ]
+    for r in results:
+        total = 1e3 / r["numpy"]
+        matmul = 1e3 * r["flops_per_update"] / (r["matmul_gflops"] * 1e9)
+        optimizer = 1e3 / r["optimizer"]
+        rest = total - matmul - optimizer
+        rest_at_target = matmul / TARGET_FRACTION - matmul - optimizer
+        lines.append(
+            f"{r['threads']:>7} {total:10.3f} {matmul:8.3f} {optimizer:10.3f} {rest:8.3f}   "
+            f"{rest_at_target:.3f} ms ({rest_at_target / rest:.0%} of now)"
+        )
+    return lines
+
+
 def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="python -m dgcrl_ref.bench", description=__doc__.split("\n")[0])
     parser.add_argument("what", choices=["td3", "td3-worker"])
@@ -271,7 +334,7 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--dtype", choices=["float32", "float64"], default="float32")
     parser.add_argument("--no-layer-norm", dest="layer_norm", action="store_false")
     parser.add_argument("--repeats", type=int, default=3, help="alternating runs of each part")
-    parser.add_argument("--part", choices=["numpy", "torch", "matmul", "rollout"], help=argparse.SUPPRESS)
+    parser.add_argument("--part", choices=["numpy", "torch", "matmul", "optimizer", "rollout"], help=argparse.SUPPRESS)
     return parser
 
 

@@ -73,6 +73,19 @@ def init_params(
     return params
 
 
+def matmul_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> np.ndarray:
+    """out = a @ b (broadcast over leading stack axes), the one matrix product of every pass.
+
+    A product with inner dimension 1 is an outer product (the critic's single output, in
+    backward: dL/dh = dz W with dz of shape (B, 1)). ``np.matmul`` runs a generic loop for it,
+    about 4x slower than ``np.multiply`` broadcasting (B, 1) against (1, n), which computes the
+    same single rounded product per element: the bits are identical.
+    """
+    if a.shape[-1] == 1:
+        return np.multiply(a, b, out=out)
+    return np.matmul(a, b, out=out)
+
+
 CACHED_BATCH_SIZES = 4
 """Work buffers kept per network: the training batch, single observations, and a few others."""
 
@@ -227,7 +240,7 @@ class MLP:
         for i in range(len(self.sizes) - 2):
             h = self._hidden_forward(i, h, w)
         y = w.y
-        np.matmul(h, self.WT[-1], out=y)
+        matmul_into(h, self.WT[-1], y)
         y += self.b[-1]
         if self.max_action is not None:
             np.tanh(y, out=w.tanh)
@@ -238,7 +251,7 @@ class MLP:
         """h_i = ReLU(LN(z_i)) or ReLU(z_i), z_i = h_{i-1} W_i^T + b_i."""
         h = w.h[i]
         z = w.xhat[i] if self.layer_norm else h
-        np.matmul(h_prev, self.WT[i], out=z)
+        matmul_into(h_prev, self.WT[i], z)
         z += self.b[i]
         if self.layer_norm:
             self._layer_norm_forward(i, z, w)
@@ -288,12 +301,12 @@ class MLP:
         for i in range(len(self.sizes) - 2, -1, -1):
             if param_grads:
                 h_prev = w.h[i - 1] if i > 0 else w.x
-                np.matmul(np.swapaxes(dz, -1, -2), h_prev, out=self.gW[i])
+                matmul_into(dz.swapaxes(-1, -2), h_prev, self.gW[i])
                 np.matmul(w.ones, dz, out=self.gb[i])  # column sums as gemv: fast
             if i == 0 and not input_grad:
                 return None
             dh = w.dh[i]
-            np.matmul(dz, self.W[i], out=dh)
+            matmul_into(dz, self.W[i], dh)
             if i == 0:
                 return dh
             dz = self._hidden_backward(i - 1, dh, w, param_grads)

@@ -4,7 +4,7 @@ import math
 import numpy as np
 import pytest
 
-from dgcrl_ref.mlp import MLP, init_params, num_params, param_layout
+from dgcrl_ref.mlp import MLP, init_params, matmul_into, num_params, param_layout
 
 # (sizes, layer_norm, max_action): a bare Linear with each head, one hidden layer (ReLU, or
 # LayerNorm + ReLU), and a full actor / critic shape.
@@ -183,3 +183,18 @@ def test_work_buffers_are_bounded_and_results_unchanged():
         net.forward(np.ones((batch, 3)))
     assert len(net._work) == CACHED_BATCH_SIZES
     np.testing.assert_array_equal(net.forward(x), first)
+
+
+@pytest.mark.parametrize("dtype", [np.float32, np.float64])
+@pytest.mark.parametrize(
+    "a_shape,b_shape",
+    [((7, 1), (1, 5)), ((2, 7, 1), (2, 1, 5)), ((7, 1), (3, 1, 5)), ((7, 3), (3, 5)), ((2, 7, 3), (2, 3, 5))],
+)
+def test_matmul_into_is_np_matmul_bit_for_bit(dtype, a_shape, b_shape):
+    """Outer products (inner dimension 1) go through np.multiply; the bits must not change."""
+    rng = np.random.default_rng(0)
+    a, b = rng.standard_normal(a_shape).astype(dtype), rng.standard_normal(b_shape).astype(dtype)
+    expected = np.matmul(a, b)
+    out = np.empty_like(expected)
+    assert matmul_into(a, b, out) is out
+    np.testing.assert_array_equal(out, expected)
