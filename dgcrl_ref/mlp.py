@@ -94,31 +94,39 @@ class _Work:
     """Activations of one forward pass (and scratch for its backward) at one batch size.
 
     ``lead`` is the leading shape of every activation: (B,) for one network, (k, B) for a stack.
+    Without ``trainable`` there is no backward to keep xhat for: LayerNorm's xhat and the ReLU
+    output share one buffer, so the affine step ``h = gamma xhat + beta`` runs in place (in-place
+    passes are ~2x faster than writing a second, cold array; the bits are the same).
     """
 
-    def __init__(self, lead: tuple[int, ...], sizes: tuple[int, ...], layer_norm: bool, dtype: np.dtype):
+    def __init__(
+        self, lead: tuple[int, ...], sizes: tuple[int, ...], layer_norm: bool, dtype: np.dtype, trainable: bool
+    ):
         widths = sizes[1:-1]
         self.x = None  # the latest input, referenced (not copied): dL/dW_0 needs it
         self.h = [np.empty(lead + (w,), dtype) for w in widths]  # ReLU outputs
-        self.dh = [np.empty(lead + (w,), dtype) for w in sizes[:-1]]  # dL/dh_{i-1} (dh[0]: dL/dx)
-        self.mask = [np.empty(lead + (w,), bool) for w in widths]  # h > 0
         # np.maximum against a zero array is ~3x faster than against the scalar 0 (numpy 2.4).
         self.zeros = [np.zeros(lead + (w,), dtype) for w in widths]
         self.y = np.empty(lead + (sizes[-1],), dtype)
         self.tanh = np.empty(lead + (sizes[-1],), dtype)
-        self.dz_out = np.empty(lead + (sizes[-1],), dtype)
-        self.dtanh = np.empty(lead + (sizes[-1],), dtype)
-        self.ones = np.ones(lead[-1], dtype)  # column sums: ones @ d
         if layer_norm:
-            self.xhat = [np.empty(lead + (w,), dtype) for w in widths]
-            self.tmp = [np.empty(lead + (w,), dtype) for w in widths]
+            self.xhat = [np.empty(lead + (w,), dtype) for w in widths] if trainable else self.h
             # Row statistics, and their (..., 1) views that broadcast along a row (made once:
             # a fresh ``[..., None]`` view per use costs as much as a small ufunc call).
             self.rstd = [np.empty(lead, dtype) for _ in widths]
             self.row1 = [np.empty(lead, dtype) for _ in widths]
-            self.row2 = [np.empty(lead, dtype) for _ in widths]
             self.rstd_col = [r[..., None] for r in self.rstd]
             self.row1_col = [r[..., None] for r in self.row1]
+        if not trainable:
+            return
+        self.dh = [np.empty(lead + (w,), dtype) for w in sizes[:-1]]  # dL/dh_{i-1} (dh[0]: dL/dx)
+        self.mask = [np.empty(lead + (w,), bool) for w in widths]  # h > 0
+        self.dz_out = np.empty(lead + (sizes[-1],), dtype)
+        self.dtanh = np.empty(lead + (sizes[-1],), dtype)
+        self.ones = np.ones(lead[-1], dtype)  # column sums: ones @ d
+        if layer_norm:
+            self.tmp = [np.empty(lead + (w,), dtype) for w in widths]
+            self.row2 = [np.empty(lead, dtype) for _ in widths]
             self.row2_col = [r[..., None] for r in self.row2]
 
 
@@ -139,6 +147,8 @@ class MLP:
             of length k (``p["0.weight"]`` has shape (k, out, in)) and so does every
             activation: :meth:`forward` takes x of shape (B, in) (the same input for all k)
             or (k, B, in) and returns (k, B, out).
+        trainable: False for a network that is only evaluated (TD3's targets): no backward,
+            and its forward keeps no copy of LayerNorm's xhat (same outputs, fewer passes).
 
     Why stacks: at small batches a pass is dominated by the cost per NumPy call, not by the
     arithmetic; a stack of k networks makes the same number of calls as one network. The
@@ -155,12 +165,14 @@ class MLP:
         params: np.ndarray | None = None,
         grads: np.ndarray | None = None,
         stack: int | None = None,
+        trainable: bool = True,
     ):
         self.sizes = tuple(int(s) for s in sizes)
         self.layer_norm = layer_norm
         self.max_action = max_action
         self.dtype = np.dtype(dtype)
         self.stack = stack
+        self.trainable = trainable
         n = num_params(self.sizes, layer_norm) * (1 if stack is None else stack)
         self.params = np.zeros(n, self.dtype) if params is None else params
         self.grads = np.zeros(n, self.dtype) if grads is None else grads
@@ -221,7 +233,7 @@ class MLP:
         work = self._work.pop(batch, None)
         if work is None:
             lead = (batch,) if self.stack is None else (self.stack, batch)
-            work = _Work(lead, self.sizes, self.layer_norm, self.dtype)
+            work = _Work(lead, self.sizes, self.layer_norm, self.dtype, self.trainable)
         self._work[batch] = work  # most recently used last
         while len(self._work) > CACHED_BATCH_SIZES:
             self._work.pop(next(iter(self._work)))
@@ -290,6 +302,8 @@ class MLP:
         head: tanh: dz = dy * max_action * (1 - tanh^2); identity: dz = dy.
         Linear:  dW = dz^T h_{i-1},  db = sum_rows dz,  dh_{i-1} = dz W.
         """
+        if not self.trainable:
+            raise RuntimeError("backward() of an MLP constructed with trainable=False")
         w = self.work(dy.shape[-2])
         dz = dy
         if self.max_action is not None:

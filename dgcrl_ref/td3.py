@@ -125,7 +125,7 @@ class NumpyTD3:
         sizes = network_sizes(self.obs_dim, self.act_dim, config.hidden)
         ln = config.layer_norm
         self.actor = MLP(sizes["actor"], ln, self.max_action, self.dtype)
-        self.actor_target = MLP(sizes["actor"], ln, self.max_action, self.dtype)
+        self.actor_target = MLP(sizes["actor"], ln, self.max_action, self.dtype, trainable=False)
         # The twin critics share one flat buffer (one module in Fujimoto's code): one Adam, and
         # one Polyak operation, cover both. The update evaluates them as one stacked MLP
         # (critics, critics_target): half the NumPy calls, the same bits. critic1 alone serves
@@ -135,13 +135,16 @@ class NumpyTD3:
         self._critic_grads = np.zeros(2 * n, self.dtype)
         self._critic_target_params = np.zeros(2 * n, self.dtype)
         self.critics = MLP(sizes["critic"], ln, None, self.dtype, self._critic_params, self._critic_grads, stack=2)
-        self.critics_target = MLP(sizes["critic"], ln, None, self.dtype, self._critic_target_params, stack=2)
+        self.critics_target = MLP(
+            sizes["critic"], ln, None, self.dtype, self._critic_target_params, stack=2, trainable=False
+        )
         self.critic1, self.critic2 = (
             MLP(sizes["critic"], ln, None, self.dtype, self._critic_params[k], self._critic_grads[k])
             for k in (slice(0, n), slice(n, 2 * n))
         )
         self.critic1_target, self.critic2_target = (
-            MLP(sizes["critic"], ln, None, self.dtype, self._critic_target_params[k], np.zeros(n, self.dtype))
+            MLP(sizes["critic"], ln, None, self.dtype, self._critic_target_params[k], np.zeros(n, self.dtype),
+                trainable=False)
             for k in (slice(0, n), slice(n, 2 * n))
         )
         self.actor_optimizer = Adam(self.actor.params, self.actor.grads, config.actor_lr)

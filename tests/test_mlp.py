@@ -198,3 +198,20 @@ def test_matmul_into_is_np_matmul_bit_for_bit(dtype, a_shape, b_shape):
     out = np.empty_like(expected)
     assert matmul_into(a, b, out) is out
     np.testing.assert_array_equal(out, expected)
+
+
+@pytest.mark.parametrize("layer_norm", [False, True])
+@pytest.mark.parametrize("max_action", [None, 2.0])
+@pytest.mark.parametrize("stack", [None, 2])
+def test_untrainable_network_computes_the_same_bits_and_has_no_backward(layer_norm, max_action, stack):
+    """trainable=False (TD3's targets) runs the affine step in place: outputs must not change."""
+    sizes, B = (5, 40, 30, 3), 16
+    n = num_params(sizes, layer_norm) * (stack or 1)
+    params = np.random.default_rng(4).uniform(-0.3, 0.3, n).astype(np.float32)  # gamma, beta != 1, 0
+    trained = MLP(sizes, layer_norm, max_action, np.float32, params.copy(), stack=stack)
+    target = MLP(sizes, layer_norm, max_action, np.float32, params.copy(), stack=stack, trainable=False)
+    for batch in (B, 1, B):
+        x = np.random.default_rng(batch).standard_normal((batch, 5)).astype(np.float32)
+        np.testing.assert_array_equal(target.forward(x), trained.forward(x))
+    with pytest.raises(RuntimeError, match="trainable=False"):
+        target.backward(np.ones((B, 3) if stack is None else (stack, B, 3), np.float32))
