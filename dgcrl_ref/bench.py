@@ -90,17 +90,29 @@ def td3_gemms(obs: int, act: int, hidden: tuple[int, ...], batch: int, policy_de
 
 
 def _gemm_operands(gemms, dtype, rng):
-    """Arrays in the layouts the MLP uses: W (out, in) row-major, transposed views as there."""
-    ops = []
-    for kind, rows, cols, inner in gemms:
-        if kind == "fwd":  # x (B, in) @ W(out, in).T
-            a, b = rng.standard_normal((rows, inner)), rng.standard_normal((cols, inner)).T
-        elif kind == "dW":  # dz(B, out).T @ h (B, in)
-            a, b = rng.standard_normal((inner, rows)).T, rng.standard_normal((inner, cols))
-        else:  # dz (B, out) @ W (out, in)
-            a, b = rng.standard_normal((rows, inner)), rng.standard_normal((inner, cols))
-        ops.append((a.astype(dtype), b.astype(dtype), np.empty((rows, cols), dtype)))
+    """Arrays in the layouts the MLP uses: W (out, in) row-major, transposed views as there.
+
+    Products of the same kind and shape share their arrays, so the reference runs from warm
+    caches: it is the machine's best rate for these shapes, which is what the update is held
+    to (distinct arrays for each product made the reference stream from memory and run slower
+    whenever other processes loaded the machine, flattering the fraction).
+    """
+    ops, made = [], {}
+    for gemm in gemms:
+        if gemm not in made:
+            made[gemm] = _gemm_operand(*gemm, dtype, rng)
+        ops.append(made[gemm])
     return ops
+
+
+def _gemm_operand(kind, rows, cols, inner, dtype, rng):
+    if kind == "fwd":  # x (B, in) @ W(out, in).T
+        a, b = rng.standard_normal((rows, inner)), rng.standard_normal((cols, inner)).T
+    elif kind == "dW":  # dz(B, out).T @ h (B, in)
+        a, b = rng.standard_normal((inner, rows)).T, rng.standard_normal((inner, cols))
+    else:  # dz (B, out) @ W (out, in)
+        a, b = rng.standard_normal((rows, inner)), rng.standard_normal((inner, cols))
+    return a.astype(dtype), b.astype(dtype), np.empty((rows, cols), dtype)
 
 
 def _worker(args) -> float | tuple[float, float]:
