@@ -326,10 +326,12 @@ def _split_table(results: list[dict]) -> list[str]:
         optimizer = 1e3 / r["optimizer"]
         rest = total - matmul - optimizer
         rest_at_target = matmul / TARGET_FRACTION - matmul - optimizer
-        lines.append(
-            f"{r['threads']:>7} {total:10.3f} {matmul:8.3f} {optimizer:10.3f} {rest:8.3f}   "
+        budget = (
             f"{rest_at_target:.3f} ms ({rest_at_target / rest:.0%} of now)"
+            if rest_at_target > 0
+            else "none: the optimizer alone takes longer"
         )
+        lines.append(f"{r['threads']:>7} {total:10.3f} {matmul:8.3f} {optimizer:10.3f} {rest:8.3f}   {budget}")
     return lines
 
 
