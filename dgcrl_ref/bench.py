@@ -4,7 +4,7 @@
         [--seconds S] [--batch B] [--hidden 400 300] [--obs O --act A] [--dtype float32]
         [--no-layer-norm]
 
-Three parts are measured at each thread count, each in a fresh subprocess with
+Four parts are measured at each thread count, each in a fresh subprocess with
 OMP/OPENBLAS/MKL_NUM_THREADS set (NumPy's BLAS reads them only at import; torch also gets
 ``torch.set_num_threads``):
 
@@ -16,7 +16,7 @@ OMP/OPENBLAS/MKL_NUM_THREADS set (NumPy's BLAS reads them only at import; torch 
   and every ``policy_delay``-th update one actor step and one Polyak average).
 
 "achieved" = matmul FLOPs of one update x NumPy updates/s; "fraction" = achieved / matmul rate,
-the share of the update's time spent in matrix products. Short runs of the three parts alternate
+the share of the update's time spent in matrix products. Short runs of the parts alternate
 (``--repeats``) and the best of each counts, so that load from other processes disturbs the
 comparison as little as possible.
 
@@ -116,7 +116,8 @@ def _gemm_operand(kind, rows, cols, inner, dtype, rng):
 
 
 def _worker(args) -> float | tuple[float, float]:
-    """Calls per second of one part ("numpy", "torch" or "matmul") in this process, whose
+    """Rate of one part in this process: updates/s ("numpy", "torch", "optimizer") or actor
+    cycles/s ("matmul", the products of ``policy_delay`` updates), in a process whose
     thread count the environment fixed. numpy and torch never share a process: their thread
     pools (OpenBLAS, OpenMP) spin-wait and would starve each other on few cores.
     The "rollout" part returns (act, env step) in seconds per call instead."""

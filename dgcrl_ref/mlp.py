@@ -74,7 +74,7 @@ def init_params(
 
 
 def matmul_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """out = a @ b (broadcast over leading stack axes), the one matrix product of every pass.
+    """out = a @ b (broadcast over leading stack axes): every matrix product of the MLP.
 
     A product with inner dimension 1 is an outer product (the critic's single output, in
     backward: dL/dh = dz W with dz of shape (B, 1)). ``np.matmul`` runs a generic loop for it,
