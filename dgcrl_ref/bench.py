@@ -121,16 +121,15 @@ def _worker(args) -> float | tuple[float, float]:
     thread count the environment fixed. numpy and torch never share a process: their thread
     pools (OpenBLAS, OpenMP) spin-wait and would starve each other on few cores.
     The "rollout" part returns (act, env step) in seconds per call instead."""
-    from dgcrl_ref.learner import Batch, TD3Config
+    from dgcrl_ref.learner import TD3Config
     from dgcrl_ref.mlp import matmul_into
 
     rng = np.random.default_rng(0)
     config = TD3Config(hidden=tuple(args.hidden), layer_norm=args.layer_norm, dtype=args.dtype)
-    B = args.batch
     if args.part == "rollout":
         return _rollout_costs(args, config, rng)
     if args.part == "matmul":
-        gemms = td3_gemms(args.obs, args.act, tuple(args.hidden), B, config.policy_delay)
+        gemms = td3_gemms(args.obs, args.act, tuple(args.hidden), args.batch, config.policy_delay)
         operands = _gemm_operands(gemms, np.dtype(args.dtype), rng)
 
         def run():
@@ -149,16 +148,7 @@ def _worker(args) -> float | tuple[float, float]:
     else:
         from dgcrl_ref.td3 import NumpyTD3 as Backend
     learner = Backend(args.obs, args.act, 1.0, config, rng)
-    batches = [
-        Batch(
-            obs=rng.standard_normal((B, args.obs)),
-            action=rng.uniform(-1, 1, (B, args.act)),
-            reward=rng.standard_normal(B),
-            next_obs=rng.standard_normal((B, args.obs)),
-            terminated=(rng.random(B) < 0.05).astype(np.float64),
-        )
-        for _ in range(2 * config.policy_delay)
-    ]
+    batches = _random_batches(args, 2 * config.policy_delay, rng)
 
     def run():
         for batch in batches:
@@ -167,21 +157,30 @@ def _worker(args) -> float | tuple[float, float]:
     return _best_rate(run, len(batches), args.seconds)
 
 
+def _random_batches(args, n: int, rng: np.random.Generator) -> list:
+    """``n`` minibatches of random transitions at the measured shapes (5% terminal)."""
+    from dgcrl_ref.learner import Batch
+
+    B = args.batch
+    return [
+        Batch(
+            obs=rng.standard_normal((B, args.obs)),
+            action=rng.uniform(-1, 1, (B, args.act)),
+            reward=rng.standard_normal(B),
+            next_obs=rng.standard_normal((B, args.obs)),
+            terminated=(rng.random(B) < 0.05).astype(np.float64),
+        )
+        for _ in range(n)
+    ]
+
+
 def _optimizer_rate(args, config, rng: np.random.Generator) -> float:
     """Updates per second if an update were only its Adam steps and Polyak average."""
-    from dgcrl_ref.learner import Batch
     from dgcrl_ref.td3 import NumpyTD3
 
     learner = NumpyTD3(args.obs, args.act, 1.0, config, rng)
-    B, delay = args.batch, config.policy_delay
-    batch = Batch(
-        obs=rng.standard_normal((B, args.obs)),
-        action=rng.uniform(-1, 1, (B, args.act)),
-        reward=rng.standard_normal(B),
-        next_obs=rng.standard_normal((B, args.obs)),
-        terminated=np.zeros(B),
-    )
-    for _ in range(delay):  # real gradients in both optimisers' buffers
+    delay = config.policy_delay
+    for batch in _random_batches(args, delay, rng):  # real gradients in both optimisers' buffers
         learner.update(batch)
 
     def run():

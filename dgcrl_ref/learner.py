@@ -111,6 +111,21 @@ def action_bound(space) -> float:
     return float(high.flat[0])
 
 
+def clip_in_place(x: np.ndarray, bound: float) -> None:
+    """In place x <- clip(x, -bound, bound), the same values as np.clip (NaN kept): two ufunc
+    calls cost less than np.clip's Python wrapper on the small arrays of TD3."""
+    np.maximum(x, -bound, out=x)
+    np.minimum(x, bound, out=x)
+
+
+def add_exploration_noise(action: np.ndarray, noise_std: float, max_action: float,
+                          rng: np.random.Generator) -> None:
+    """In place, :meth:`Learner.act`'s exploration: + N(0, (noise_std max_action)^2) per
+    dimension, then clipped to [-max_action, max_action]."""
+    action += rng.normal(0.0, noise_std * max_action, size=action.shape)
+    clip_in_place(action, max_action)
+
+
 def available_backends() -> list[str]:
     """Names registered in the ``dgcrl_ref.backends`` entry-point group."""
     return sorted({ep.name for ep in entry_points(group=BACKEND_GROUP)})

@@ -147,8 +147,9 @@ class MLP:
             of length k (``p["0.weight"]`` has shape (k, out, in)) and so does every
             activation: :meth:`forward` takes x of shape (B, in) (the same input for all k)
             or (k, B, in) and returns (k, B, out).
-        trainable: False for a network that is only evaluated (TD3's targets): no backward,
-            and its forward keeps no copy of LayerNorm's xhat (same outputs, fewer passes).
+        trainable: False for a network that is only evaluated (TD3's targets): no gradient
+            buffer, no backward, and its forward keeps no copy of LayerNorm's xhat (same
+            outputs, fewer passes).
 
     Why stacks: at small batches a pass is dominated by the cost per NumPy call, not by the
     arithmetic; a stack of k networks makes the same number of calls as one network. The
@@ -174,14 +175,15 @@ class MLP:
         self.stack = stack
         self.trainable = trainable
         n = num_params(self.sizes, layer_norm) * (1 if stack is None else stack)
+        if not trainable and grads is not None:
+            raise ValueError("an MLP with trainable=False has no gradient buffer")
         self.params = np.zeros(n, self.dtype) if params is None else params
-        self.grads = np.zeros(n, self.dtype) if grads is None else grads
-        if self.params.shape != (n,) or self.grads.shape != (n,):
+        self.grads = None if not trainable else np.zeros(n, self.dtype) if grads is None else grads
+        """Flat gradient buffer (None without ``trainable``)."""
+        if self.params.shape != (n,) or (trainable and self.grads.shape != (n,)):
             raise ValueError(f"params and grads must be 1-D of length {n}")
         self.p = self._views(self.params)
         """name -> view of :attr:`params`, e.g. ``p["0.weight"]``."""
-        self.g = self._views(self.grads)
-        """name -> view of :attr:`grads`."""
         # Per-layer views, looked up once here rather than by name in every pass. Vectors are
         # shaped to broadcast along the rows of a (B, width) or (k, B, width) activation.
         row = (lambda v: v) if stack is None else (lambda v: v[:, None, :])
@@ -189,13 +191,17 @@ class MLP:
         self.W = [self.p[f"{i}.weight"] for i in range(n_linear)]
         self.WT = [np.swapaxes(W, -1, -2) for W in self.W]  # x W^T as x @ WT
         self.b = [row(self.p[f"{i}.bias"]) for i in range(n_linear)]
-        self.gW = [self.g[f"{i}.weight"] for i in range(n_linear)]
-        self.gb = [self.g[f"{i}.bias"] for i in range(n_linear)]
         if layer_norm:
             self.gamma = [row(self.p[f"ln{i}.weight"]) for i in range(n_hidden)]
             self.beta = [row(self.p[f"ln{i}.bias"]) for i in range(n_hidden)]
-            self.g_gamma = [self.g[f"ln{i}.weight"] for i in range(n_hidden)]
-            self.g_beta = [self.g[f"ln{i}.bias"] for i in range(n_hidden)]
+        if trainable:
+            self.g = self._views(self.grads)
+            """name -> view of :attr:`grads`."""
+            self.gW = [self.g[f"{i}.weight"] for i in range(n_linear)]
+            self.gb = [self.g[f"{i}.bias"] for i in range(n_linear)]
+            if layer_norm:
+                self.g_gamma = [self.g[f"ln{i}.weight"] for i in range(n_hidden)]
+                self.g_beta = [self.g[f"ln{i}.bias"] for i in range(n_hidden)]
         self._inv_width = [np.full(w, 1.0 / w, self.dtype) for w in self.sizes[1:-1]]
         self._work: dict[int, _Work] = {}
 

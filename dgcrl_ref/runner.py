@@ -126,12 +126,18 @@ def _validate(config: RunConfig) -> None:
     if config.demos is not None and not Path(config.demos).exists():
         raise RunError(f"demonstration repository {config.demos} does not exist")
     try:
-        CurriculumConfig(episodes=config.episodes, delta_h=config.delta_h,
-                         batch_size=config.batch_size, exploration_noise=config.exploration_noise,
-                         noise_schedule=config.noise_schedule, beta_schedule=config.beta_schedule,
-                         reset=config.reset)
+        curriculum_config(config)
     except ValueError as err:
         raise RunError(str(err)) from err
+
+
+def curriculum_config(config: RunConfig) -> CurriculumConfig:
+    """The curriculum's share of a run's configuration (validated by CurriculumConfig)."""
+    return CurriculumConfig(
+        episodes=config.episodes, delta_h=config.delta_h, batch_size=config.batch_size,
+        exploration_noise=config.exploration_noise, noise_schedule=config.noise_schedule,
+        beta_schedule=config.beta_schedule, reset=config.reset,
+        use_demonstrations=config.method == "dgcrl")
 
 
 def shipped_demos_dir(env: str) -> Path:
@@ -224,14 +230,6 @@ class _Run:
             return self.learner.act
         return zero_policy(self.env.action_space.shape[0])
 
-    def curriculum(self) -> CurriculumConfig:
-        c = self.config
-        return CurriculumConfig(
-            episodes=c.episodes, delta_h=c.delta_h, batch_size=c.batch_size,
-            exploration_noise=c.exploration_noise, noise_schedule=c.noise_schedule,
-            beta_schedule=c.beta_schedule, reset=c.reset,
-            use_demonstrations=c.method == "dgcrl")
-
     # --- checkpoints ---------------------------------------------------------------------------
 
     def save_checkpoint(self) -> None:
@@ -268,7 +266,7 @@ class _Run:
 
         if self.learner is not None:
             return learn_task(i, self.env, self.learner, self.buffer, self.repository,
-                              self.curriculum(), self.batch_rng, on_episode)
+                              curriculum_config(c), self.batch_rng, on_episode)
         # ITR / ETR: no learning, so every episode's evaluation is the selection's return.
         r = self.repository.select(self.env, self.act).threshold
         for e in range(c.episodes):

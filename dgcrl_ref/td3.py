@@ -39,7 +39,7 @@ from __future__ import annotations
 import numpy as np
 
 from dgcrl_ref.adam import CHUNK, Adam, blocks
-from dgcrl_ref.learner import Batch, TD3Config
+from dgcrl_ref.learner import Batch, TD3Config, add_exploration_noise, clip_in_place
 from dgcrl_ref.mlp import MLP, init_params, num_params, param_layout
 
 NETWORKS = ("actor", "critic1", "critic2", "actor_target", "critic1_target", "critic2_target")
@@ -89,13 +89,6 @@ def initial_params(
     return params
 
 
-def _clip(x: np.ndarray, bound: float) -> None:
-    """In place x <- clip(x, -bound, bound), the same values as np.clip (NaN kept): two ufunc
-    calls cost less than np.clip's Python wrapper on the small arrays here."""
-    np.maximum(x, -bound, out=x)
-    np.minimum(x, bound, out=x)
-
-
 class _UpdateWork:
     """Per-batch-size buffers of one update, in the learner's dtype."""
 
@@ -131,29 +124,23 @@ class NumpyTD3:
         # (critics, critics_target): half the NumPy calls, the same bits. critic1 alone serves
         # the actor loss; the four single views also name the parameters.
         n = num_params(sizes["critic"], ln)
-        self._critic_params = np.zeros(2 * n, self.dtype)
-        self._critic_grads = np.zeros(2 * n, self.dtype)
-        self._critic_target_params = np.zeros(2 * n, self.dtype)
-        self.critics = MLP(sizes["critic"], ln, None, self.dtype, self._critic_params, self._critic_grads, stack=2)
-        self.critics_target = MLP(
-            sizes["critic"], ln, None, self.dtype, self._critic_target_params, stack=2, trainable=False
-        )
+        self.critics = MLP(sizes["critic"], ln, None, self.dtype, stack=2)
+        self.critics_target = MLP(sizes["critic"], ln, None, self.dtype, stack=2, trainable=False)
         self.critic1, self.critic2 = (
-            MLP(sizes["critic"], ln, None, self.dtype, self._critic_params[k], self._critic_grads[k])
+            MLP(sizes["critic"], ln, None, self.dtype, self.critics.params[k], self.critics.grads[k])
             for k in (slice(0, n), slice(n, 2 * n))
         )
         self.critic1_target, self.critic2_target = (
-            MLP(sizes["critic"], ln, None, self.dtype, self._critic_target_params[k], np.zeros(n, self.dtype),
-                trainable=False)
+            MLP(sizes["critic"], ln, None, self.dtype, self.critics_target.params[k], trainable=False)
             for k in (slice(0, n), slice(n, 2 * n))
         )
         self.actor_optimizer = Adam(self.actor.params, self.actor.grads, config.actor_lr)
-        self.critic_optimizer = Adam(self._critic_params, self._critic_grads, config.critic_lr)
+        self.critic_optimizer = Adam(self.critics.params, self.critics.grads, config.critic_lr)
         # Polyak pairs (target, online) in cache-sized blocks, as in Adam.
         self._polyak_blocks = [
             (target[k], online[k])
             for target, online in ((self.actor_target.params, self.actor.params),
-                                   (self._critic_target_params, self._critic_params))
+                                   (self.critics_target.params, self.critics.params))
             for k in blocks(online.size)
         ]
         self._polyak_tmp = np.empty(CHUNK, self.dtype)
@@ -177,8 +164,7 @@ class NumpyTD3:
         x = np.ascontiguousarray(obs.reshape(-1, self.obs_dim), dtype=self.dtype)
         action = self.actor.forward(x).astype(np.float64)
         if noise_std > 0:
-            action += self.rng.normal(0.0, noise_std * self.max_action, size=action.shape)
-            _clip(action, self.max_action)
+            add_exploration_noise(action, noise_std, self.max_action, self.rng)
         return action[0] if obs.ndim == 1 else action
 
     # ---------------------------------------------------------------------------- learning
@@ -221,11 +207,11 @@ class NumpyTD3:
         cfg, noise, o = self.config, w.noise, self.obs_dim
         noise[...] = eps
         noise *= cfg.policy_noise
-        _clip(noise, cfg.noise_clip)
+        clip_in_place(noise, cfg.noise_clip)
         noise *= self.max_action
         next_action = w.s2a2[:, o:]
         np.add(self.actor_target.forward(w.s2a2[:, :o]), noise, out=next_action)
-        _clip(next_action, self.max_action)
+        clip_in_place(next_action, self.max_action)
 
     def _critic_target(self, w: _UpdateWork) -> None:
         """Step 3: y = r + gamma (1 - d) min(Q1', Q2')(s', a')."""
@@ -279,7 +265,7 @@ class NumpyTD3:
         if critic:
             self._load_net("critic1", fresh)
             self._load_net("critic2", fresh)
-            self._critic_target_params[...] = self._critic_params
+            self.critics_target.params[...] = self.critics.params
             self.critic_optimizer.reset()
 
     def _load_net(self, net: str, params: dict[str, np.ndarray]) -> None:

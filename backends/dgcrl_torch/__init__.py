@@ -15,7 +15,7 @@ import numpy as np
 import torch
 from torch import nn
 
-from dgcrl_ref.learner import Batch, TD3Config
+from dgcrl_ref.learner import Batch, TD3Config, add_exploration_noise
 from dgcrl_ref.td3 import NETWORKS, check_param_names, initial_params, network_sizes, param_names
 
 _DTYPES = {"float32": torch.float32, "float64": torch.float64}
@@ -95,8 +95,7 @@ class TorchTD3:
             raise ValueError(f"obs must have shape ({self.obs_dim},) or (n, {self.obs_dim}), got {obs.shape}")
         action = self.actor(self._tensor(obs.reshape(-1, self.obs_dim))).cpu().numpy().astype(np.float64)
         if noise_std > 0:
-            action += self.rng.normal(0.0, noise_std * self.max_action, size=action.shape)
-            np.clip(action, -self.max_action, self.max_action, out=action)
+            add_exploration_noise(action, noise_std, self.max_action, self.rng)
         return action[0] if obs.ndim == 1 else action
 
     # ---------------------------------------------------------------------------- learning
