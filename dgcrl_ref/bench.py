@@ -45,6 +45,7 @@ import time
 
 import numpy as np
 
+from dgcrl_ref import commandline
 from dgcrl_ref.presets import get_preset
 
 PRESETS = {
@@ -58,6 +59,7 @@ RUN_PRESETS = {"navigation": "navigation-v3", "hopper": "hopper", "half-cheetah"
 """The :mod:`dgcrl_ref.presets` experiment whose run time is estimated for each shape preset."""
 TASKS, STEPS = 50, 100
 """Tasks per run and steps per episode (SPEC.md conventions N and H)."""
+PROG = "python -m dgcrl_ref.bench"
 HIDDEN = (400, 300)
 """Paper table A.1."""
 
@@ -141,7 +143,6 @@ def _worker(args) -> float | tuple[float, float]:
         return _optimizer_rate(args, config, rng)
     if args.part == "torch":
         import torch
-
         from dgcrl_torch import TorchTD3 as Backend
 
         torch.set_num_threads(args.threads)
@@ -335,24 +336,31 @@ def _split_table(results: list[dict]) -> list[str]:
     return lines
 
 
-def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="python -m dgcrl_ref.bench", description=__doc__.split("\n")[0])
+def _parser() -> commandline.ArgumentParser:
+    parser = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n")[0])
     parser.add_argument("what", choices=["td3", "td3-worker"])
     parser.add_argument("--preset", choices=sorted(PRESETS), default="navigation")
-    parser.add_argument("--threads", type=int, nargs="+", default=[1, 2])
-    parser.add_argument("--seconds", type=float, default=10.0, help="measuring time per thread count")
-    parser.add_argument("--batch", type=int, help="default: the preset's")
-    parser.add_argument("--hidden", type=int, nargs="+", default=list(HIDDEN))
-    parser.add_argument("--obs", type=int, help="default: the preset's")
-    parser.add_argument("--act", type=int, help="default: the preset's")
+    parser.add_argument("--threads", type=commandline.positive_int, nargs="+", default=[1, 2])
+    parser.add_argument("--seconds", type=commandline.positive_float, default=10.0,
+                        help="measuring time per thread count")
+    parser.add_argument("--batch", type=commandline.positive_int, help="default: the preset's")
+    parser.add_argument("--hidden", type=commandline.positive_int, nargs="+", default=list(HIDDEN))
+    parser.add_argument("--obs", type=commandline.positive_int, help="default: the preset's")
+    parser.add_argument("--act", type=commandline.positive_int, help="default: the preset's")
     parser.add_argument("--dtype", choices=["float32", "float64"], default="float32")
     parser.add_argument("--no-layer-norm", dest="layer_norm", action="store_false")
-    parser.add_argument("--repeats", type=int, default=3, help="alternating runs of each part")
+    parser.add_argument("--repeats", type=commandline.positive_int, default=3,
+                        help="alternating runs of each part")
     parser.add_argument("--part", choices=["numpy", "torch", "matmul", "optimizer", "rollout"], help=argparse.SUPPRESS)
     return parser
 
 
-def main(argv: list[str] | None = None) -> None:
+def main(argv: list[str] | None = None) -> int:
+    """``python -m dgcrl_ref.bench``; exit codes as every command (:mod:`dgcrl_ref.errors`)."""
+    return commandline.run_command(PROG, lambda: _main(argv))
+
+
+def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
     for key, value in PRESETS[args.preset].items():
         if getattr(args, key) is None:
@@ -361,9 +369,10 @@ def main(argv: list[str] | None = None) -> None:
         args.threads = args.threads[0]
         result = _worker(args)
         print(*(result if isinstance(result, tuple) else (result,)))
-        return
+        return 0
     print(_table(args, [_measure(args, t) for t in args.threads]))
+    return 0
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(main())

@@ -1,6 +1,7 @@
 """Command line: ``python -m dgcrl_ref ENV [options]``, ``... report``, ``... build-demos``.
 
-Every bad argument stops with one message and exit code 2 before any work starts.
+Exit codes (:mod:`dgcrl_ref.errors`): 0 done; 2 bad input, with one message, before any work
+starts; 130 Ctrl-C, with the command that resumes the run; 1 a bug, with its traceback.
 """
 from __future__ import annotations
 
@@ -9,18 +10,21 @@ import shlex
 import sys
 from pathlib import Path
 
+from dgcrl_ref import checkpoint
+from dgcrl_ref.commandline import (
+    ArgumentParser,
+    os_error_message,
+    positive_int,
+    run_command,
+    seed,
+)
+from dgcrl_ref.config import METHODS, RunConfig, RunError, resolve_config
+from dgcrl_ref.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from dgcrl_ref.presets import PRESETS
-from dgcrl_ref.runner import METHODS, RunError, check_run_dir, resolve_config
 
+PROG = "python -m dgcrl_ref"
 QUICK = {"tasks": 3, "episodes": 10}
 """``--quick``: 3 tasks of 10 episodes, a smoke run of about a minute on 2 CPU cores."""
-
-
-def _positive_int(text: str) -> int:
-    value = int(text)
-    if value <= 0:
-        raise argparse.ArgumentTypeError(f"must be a positive integer, got {text}")
-    return value
 
 
 def _demos(text: str) -> str | float:
@@ -34,9 +38,9 @@ def _demos(text: str) -> str | float:
     return value
 
 
-def run_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="python -m dgcrl_ref",
+def run_parser() -> ArgumentParser:
+    p = ArgumentParser(
+        prog=PROG,
         description="Run the paper's continual-learning protocol on one environment "
                     "(50 tasks, table A.1 hyperparameters). Other commands: "
                     "'report RUN_DIR...' (tables and plots), 'build-demos ENV' (initial demonstrations).")
@@ -45,10 +49,10 @@ def run_parser() -> argparse.ArgumentParser:
                    help="dgcrl (default); naive: one TD3 through all tasks; reference: TD3 from "
                         "scratch per task (FT baseline); itr/etr: execute the best demonstration "
                         "of the initial / a DGCRL-grown repository, no learning")
-    p.add_argument("--seeds", type=int, nargs="+", default=[6],
-                   help="run seeds, one run each (paper: 6 14 20 202 405); default 6")
-    p.add_argument("--tasks", type=_positive_int, help="number of tasks N (default 50)")
-    p.add_argument("--episodes", type=_positive_int, help="episodes per task E (default: table A.1)")
+    p.add_argument("--seeds", type=seed, nargs="+", default=[6],
+                   help="run seeds, non-negative integers, one run each (paper: 6 14 20 202 405); default 6")
+    p.add_argument("--tasks", type=positive_int, help="number of tasks N (default 50)")
+    p.add_argument("--episodes", type=positive_int, help="episodes per task E (default: table A.1)")
     p.add_argument("--reset", choices=["both", "actor", "critic", "none"],
                    help="dgcrl's learner reset at each task (default both)")
     p.add_argument("--demos", type=_demos,
@@ -60,13 +64,14 @@ def run_parser() -> argparse.ArgumentParser:
                         "fixed (1.2, released navigation code)")
     p.add_argument("--noise", dest="noise_schedule", choices=["constant", "schedule"],
                    help="exploration noise: constant (table A.1, default) or schedule (0.08 to 0.01)")
-    p.add_argument("--backend", default="numpy", help="learner backend (numpy, torch, ...)")
-    p.add_argument("--device", default="cpu", help="device for backends that have one (cpu, cuda)")
+    p.add_argument("--backend", help="learner backend (numpy, the default; torch; ...)")
+    p.add_argument("--device", help="device for backends that have one (cpu, the default; cuda)")
     p.add_argument("--dtype", choices=["float32", "float64"], help="network arithmetic (default float32)")
-    p.add_argument("--hidden", type=_positive_int, nargs="+",
+    p.add_argument("--hidden", type=positive_int, nargs="+",
                    help="hidden widths (default 400 300, table A.1)")
     p.add_argument("--out", type=Path,
-                   help="output directory (default runs/ENV/METHOD); one seed_<s>/ folder per seed")
+                   help="output directory (default runs/ENV/METHOD, with --quick runs/quick/ENV/METHOD); "
+                        "one seed_<s>/ folder per seed")
     p.add_argument("--resume", action="store_true",
                    help="continue the runs in --out from their last checkpoint")
     p.add_argument("--quick", action="store_true",
@@ -75,7 +80,7 @@ def run_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _configs(args, parser):
+def _configs(args) -> list[RunConfig]:
     overrides = {
         "tasks": args.tasks, "episodes": args.episodes, "reset": args.reset,
         "beta_schedule": args.beta_schedule, "noise_schedule": args.noise_schedule,
@@ -89,39 +94,65 @@ def _configs(args, parser):
         overrides["demo_fraction"] = args.demos
     elif args.demos is not None:
         overrides["demos"] = str(Path(args.demos).resolve())
-    overrides = {k: v for k, v in overrides.items() if v is not None}
     if len(set(args.seeds)) != len(args.seeds):
-        parser.error("--seeds lists a seed twice")
-    return [resolve_config(args.env, args.method, seed, **overrides) for seed in args.seeds]
+        raise RunError("--seeds lists a seed twice")
+    return [resolve_config(args.env, args.method, s, **overrides) for s in args.seeds]
+
+
+def default_out(args) -> Path:
+    """runs/ENV/METHOD, or runs/quick/ENV/METHOD for --quick (so a smoke run never meets a full one)."""
+    return Path("runs", *(["quick"] if args.quick else []), args.env, args.method)
+
+
+def _check_all(configs: list[RunConfig], out: Path, resume: bool) -> None:
+    """Every check of every seed's run, before any of them starts."""
+    from dgcrl_ref.runner import check_run_dir, holds_run
+
+    for config in configs:
+        check_run_dir(config, out / f"seed_{config.seed}", resume)
+    if resume and not any(holds_run(out / f"seed_{c.seed}") for c in configs):
+        seeds = " ".join(str(c.seed) for c in configs)
+        raise RunError(f"nothing to resume: {out} holds no run of seed(s) {seeds}; check --out, "
+                       "or drop --resume to start new runs")
 
 
 def main_run(argv: list[str]) -> int:
-    from dgcrl_ref.learner import available_backends
     from dgcrl_ref.progress import Progress
     from dgcrl_ref.runner import run
 
-    parser = run_parser()
-    args = parser.parse_args(argv)
-    out = args.out or Path("runs") / args.env / args.method
-    try:
-        if args.backend not in available_backends():
-            raise RunError(f"unknown backend {args.backend!r}; installed: "
-                           f"{', '.join(available_backends())} (torch needs: pip install 'dgcrl-ref[torch]')")
-        configs = _configs(args, parser)
-        for config in configs:
-            check_run_dir(config, out / f"seed_{config.seed}", args.resume)
-    except RunError as err:
-        print(f"{parser.prog}: error: {err}", file=sys.stderr)
-        return 2
+    args = run_parser().parse_args(argv)
+    out = args.out or default_out(args)
+    configs = _configs(args)
+    _check_all(configs, out, args.resume)
     total = sum(c.tasks * c.episodes for c in configs)
     progress = Progress(total, enabled=not args.quiet)
-    command = "python -m dgcrl_ref " + shlex.join(argv)
+    command = f"{PROG} {shlex.join(argv)}"
+    resume_command = command if args.resume else f"{command} --resume"
     for config in configs:
         run_dir = out / f"seed_{config.seed}"
-        summary = run(config, run_dir, resume=args.resume, progress=progress, command=command)
+        try:
+            summary = run(config, run_dir, resume=args.resume, progress=progress,
+                          command=command)
+        except KeyboardInterrupt:
+            progress.message(_stopped(config, run_dir, "interrupted") + f". Resume with: {resume_command}",
+                             always=True)
+            return EXIT_INTERRUPTED
+        except OSError as err:
+            progress.message(f"{PROG}: error: {os_error_message(err)}. "
+                             + _stopped(config, run_dir, "stopped") + f". Resume with: {resume_command}",
+                             always=True)
+            return EXIT_USAGE
         progress.message(f"[{config.method} seed {config.seed}] done: AP {summary['average_performance']:.3f}, "
                          f"forgetting {summary['forgetting']:.3f}, {summary['wall_time_s']:.0f} s -> {run_dir}")
-    return 0
+    return EXIT_OK
+
+
+def _stopped(config: RunConfig, run_dir: Path, how: str) -> str:
+    done = checkpoint.tasks_done(run_dir / "checkpoint")
+    kept = (f"the checkpoint after task {done} is kept in {run_dir / 'checkpoint'}" if done
+            else "no task had finished, so it starts over")
+    return (f"{how}: {config.method} seed {config.seed} stopped in task {done + 1}/{config.tasks}; "
+            f"{kept}; a resume continues at task {done + 1}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -134,4 +165,4 @@ def main(argv: list[str] | None = None) -> int:
         from dgcrl_ref import initial_demos
 
         return initial_demos.main(argv[1:])
-    return main_run(argv)
+    return run_command(PROG, lambda: main_run(argv))

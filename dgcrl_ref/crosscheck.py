@@ -12,19 +12,21 @@ array. SPEC.md section 6 has the recipe.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
+from pathlib import Path
 
 import numpy as np
 
-from dgcrl_ref.io import load_npz, save_npz
+from dgcrl_ref import commandline
+from dgcrl_ref.errors import UsageError
+from dgcrl_ref.io import load_npz, save_npz, unwritable_reason
 from dgcrl_ref.learner import Batch, TD3Config, make_learner
 from dgcrl_ref.presets import get_preset
 
 PRESET_SHAPES = {"navigation": ("navigation-v3", 2, 2, 0.1), "hopper": ("hopper", 11, 3, 1.0),
                  "half-cheetah": ("half-cheetah", 17, 6, 1.0), "ant": ("ant", 105, 8, 1.0)}
-"""(preset, obs_dim, act_dim, max_action) of each environment family (method page 2)."""
+"""(preset, obs_dim, act_dim, max_action) of each environment family (SPEC.md section 1)."""
 
 
 def _stream(obs_dim: int, act_dim: int, max_action: float, batch_size: int, updates: int,
@@ -94,36 +96,53 @@ def replay(path, learner) -> dict[str, float]:
             for k, v in ours.items() if k in theirs}
 
 
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m dgcrl_ref.crosscheck", description=__doc__.split("\n\n")[0])
-    sub = p.add_subparsers(dest="command", required=True)
+PROG = "python -m dgcrl_ref.crosscheck"
+
+
+def _parser() -> commandline.ArgumentParser:
+    p = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    sub = p.add_subparsers(dest="command", required=True, parser_class=commandline.ArgumentParser)
     rec = sub.add_parser("record", help="write a stream file with our float64 NumPy TD3")
-    rec.add_argument("path")
+    rec.add_argument("path", type=Path)
     rec.add_argument("--preset", choices=list(PRESET_SHAPES), default="navigation")
-    rec.add_argument("--updates", type=int, default=200)
-    rec.add_argument("--batch", type=int, help="batch size (default: the environment's)")
-    rec.add_argument("--hidden", type=int, nargs="+")
-    rec.add_argument("--seed", type=int, default=0)
+    rec.add_argument("--updates", type=commandline.positive_int, default=200)
+    rec.add_argument("--batch", type=commandline.positive_int, help="batch size (default: the environment's)")
+    rec.add_argument("--hidden", type=commandline.positive_int, nargs="+")
+    rec.add_argument("--seed", type=commandline.seed, default=0)
     rep = sub.add_parser("replay", help="replay a stream file on an installed backend")
-    rep.add_argument("path")
+    rep.add_argument("path", type=Path)
     rep.add_argument("--backend", default="torch")
     rep.add_argument("--device", default="cpu")
-    args = p.parse_args(argv)
+    return p
+
+
+def _main(argv: list[str] | None) -> int:
+    args = _parser().parse_args(argv)
     if args.command == "record":
-        if args.updates <= 0 or (args.batch is not None and args.batch <= 0):
-            p.error("--updates and --batch must be positive")
+        reason = unwritable_reason(args.path.parent)
+        if reason or args.path.is_dir():
+            raise UsageError(f"{reason or f'{args.path} is a directory'}: cannot write the stream there")
         record(args.path, args.preset, args.updates, args.batch, args.seed, args.hidden)
         print(f"recorded {args.updates} updates -> {args.path}")
         return 0
-    meta, *_ = load_stream(args.path)
-    config = TD3Config(**{**meta["config"], "hidden": tuple(meta["config"]["hidden"])})
-    options = {} if args.device == "cpu" else {"device": args.device}
-    learner = make_learner(args.backend, meta["obs_dim"], meta["act_dim"], meta["max_action"],
-                           config, np.random.default_rng(0), **options)
-    diffs = replay(args.path, learner)
+    try:
+        meta, *_ = load_stream(args.path)
+        config = TD3Config(**{**meta["config"], "hidden": tuple(meta["config"]["hidden"])})
+        learner = make_learner(args.backend, meta["obs_dim"], meta["act_dim"], meta["max_action"],
+                               config, np.random.default_rng(0), device=args.device)
+        diffs = replay(args.path, learner)
+    except FileNotFoundError as err:
+        raise UsageError(f"{args.path}: no such file") from err
+    except (KeyError, TypeError, ValueError) as err:
+        raise UsageError(f"{args.path}: not a usable cross-check stream ({err})") from err
     worst = max(diffs, key=diffs.get)
     print(f"{len(diffs)} arrays compared; largest difference {diffs[worst]:.3e} in {worst}")
     return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    """``python -m dgcrl_ref.crosscheck``; exit codes as every command (:mod:`dgcrl_ref.errors`)."""
+    return commandline.run_command(PROG, lambda: _main(argv))
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""Build the initial demonstration repository of an environment (method page 4, "Initial repository").
+"""Build the initial demonstration repository of an environment (SPEC.md section 3, "Initial demonstrations").
 
 For each of K default tasks (drawn with ``DEFAULT_TASK_SEED``, never the evaluation tasks), a
 fresh TD3 agent trains for a short budget; after every training episode a noiseless
@@ -6,26 +6,40 @@ evaluation rollout is run, and each one that improves on the best return so far 
 is stored. Sub-optimal demonstrations are expected. Same seed, same repository, bit for bit.
 
     python -m dgcrl_ref build-demos navigation-v3 [--episodes 10] [--seed 0] [--out DIR]
+
+The set goes to ``demos/ENV`` (or ``--out``), never into the package: the shipped sets are
+replaced only with ``--overwrite-shipped`` (for maintainers).
 """
 from __future__ import annotations
 
-import argparse
-import sys
+import shlex
 import time
+from importlib.resources import files
 from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
 
 import dgcrl_ref  # noqa: F401  (registers the environments)
+from dgcrl_ref import commandline
 from dgcrl_ref.curriculum import reset_learner, training_episode
-from dgcrl_ref.learner import action_bound, make_learner
+from dgcrl_ref.errors import UsageError
+from dgcrl_ref.io import unwritable_reason
+from dgcrl_ref.learner import action_bound, check_device, make_learner
 from dgcrl_ref.presets import DEFAULT_TASK_SEED, PRESETS, get_preset
 from dgcrl_ref.progress import Progress
+from dgcrl_ref.provenance import versions
 from dgcrl_ref.replay import ReplayBuffer
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import run_episode
 
+
+def shipped_demos_dir(env: str) -> Path:
+    """Where the package keeps the initial demonstrations it ships for ``env``."""
+    return Path(str(files("dgcrl_ref") / "data" / "initial_demos" / env))
+
+
+PROG = "python -m dgcrl_ref build-demos"
 DEFAULT_EPISODES = 10
 """Training episodes per default task: the paper's "short budget" is not given (our choice)."""
 
@@ -44,6 +58,10 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
     buffer = ReplayBuffer(obs_dim, act_dim, preset.buffer_size)
     batch_rng = np.random.default_rng(batch_seq)
     repository = Repository(act_dim, env.spec.max_episode_steps)
+    repository.provenance = {"builder": "dgcrl_ref.initial_demos.build_initial_repository",
+                             "env": env_name, "episodes": episodes, "tasks": K, "seed": seed,
+                             "default_task_seed": DEFAULT_TASK_SEED, "backend": backend,
+                             "versions": versions()}
     progress = progress or Progress(K * episodes, enabled=False)
     for k, task in enumerate(preset.sample_tasks(K, DEFAULT_TASK_SEED)):
         env.unwrapped.set_task(task)
@@ -60,29 +78,57 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
     return repository
 
 
-def main(argv: list[str]) -> int:
-    p = argparse.ArgumentParser(prog="python -m dgcrl_ref build-demos",
-                                description=__doc__.split("\n\n")[0])
+def _parser() -> commandline.ArgumentParser:
+    p = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
     p.add_argument("env", choices=list(PRESETS))
-    p.add_argument("--episodes", type=int, default=DEFAULT_EPISODES,
+    p.add_argument("--episodes", type=commandline.positive_int, default=DEFAULT_EPISODES,
                    help=f"training episodes per default task (default {DEFAULT_EPISODES})")
-    p.add_argument("--tasks", type=int, help="K default tasks (default: the paper's K)")
-    p.add_argument("--seed", type=int, default=0, help="learner seed (default 0)")
-    p.add_argument("--backend", default="numpy")
-    p.add_argument("--out", type=Path, help="output directory (default: the package's data folder)")
+    p.add_argument("--tasks", type=commandline.positive_int, help="K default tasks (default: the paper's K)")
+    p.add_argument("--seed", type=commandline.seed, default=0, help="learner seed (default 0)")
+    p.add_argument("--backend", default="numpy", help="learner backend (default numpy)")
+    where = p.add_mutually_exclusive_group()
+    where.add_argument("--out", type=Path, help="output directory, new or empty (default demos/ENV)")
+    where.add_argument("--overwrite-shipped", action="store_true",
+                       help="maintainers only: replace the set shipped inside the package, which "
+                            "every later run that names no --demos starts from")
     p.add_argument("--quiet", action="store_true")
-    args = p.parse_args(argv)
-    if args.episodes <= 0 or (args.tasks is not None and args.tasks <= 0):
-        print(f"{p.prog}: error: --episodes and --tasks must be positive", file=sys.stderr)
-        return 2
-    from dgcrl_ref.runner import shipped_demos_dir
+    return p
 
-    out = args.out or shipped_demos_dir(args.env)
+
+def _output_dir(args) -> Path:
+    """Where the set goes: never the package's own data unless --overwrite-shipped says so."""
+    if args.overwrite_shipped:
+        return shipped_demos_dir(args.env)
+    out = args.out or Path("demos") / args.env
+    reason = unwritable_reason(out)
+    if reason:
+        raise UsageError(f"{reason}: choose another --out")
+    if out.exists() and any(out.iterdir()):
+        raise UsageError(f"{out} already holds files; choose another --out (sets are never overwritten)")
+    return out
+
+
+def _main(argv: list[str]) -> int:
+    args = _parser().parse_args(argv)
+    out = _output_dir(args)
+    try:
+        env = gym.make(get_preset(args.env).env_id)
+        check_device(args.backend, "cpu")
+        action_bound(env.action_space)
+    except (ImportError, ValueError) as err:
+        raise UsageError(str(err)) from err
     K = args.tasks or get_preset(args.env).initial_demo_tasks
     progress = Progress(K * args.episodes, enabled=not args.quiet)
     started = time.monotonic()
     repo = build_initial_repository(args.env, args.episodes, args.seed, args.tasks, args.backend, progress)
+    repo.provenance.update(command=f"{PROG} {shlex.join(argv)}",
+                           build_time_s=round(time.monotonic() - started, 1))
     repo.save(out)
     progress.message(f"{len(repo)} demonstrations from {K} default tasks in "
                      f"{time.monotonic() - started:.0f} s -> {out}")
     return 0
+
+
+def main(argv: list[str]) -> int:
+    """``python -m dgcrl_ref build-demos``; exit codes as every command (:mod:`dgcrl_ref.errors`)."""
+    return commandline.run_command(PROG, lambda: _main(argv))

@@ -9,7 +9,6 @@ from typing import Any
 
 import numpy as np
 
-
 _UMASK = os.umask(0)
 os.umask(_UMASK)
 
@@ -40,16 +39,33 @@ def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
     _atomic_write(Path(path), lambda f: np.savez(f, **arrays))
 
 
+ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")
+""".npz files are zip archives: a local file header, or the end record of an empty archive."""
+
+
 def load_npz(path: Path) -> dict[str, np.ndarray]:
-    """Load every array of an .npz without ever unpickling; errors name the file."""
+    """Load every array of an .npz without ever unpickling.
+
+    Anything but a readable archive of plain arrays raises ValueError naming the file and what
+    is wrong with it (not an archive, truncated or damaged, an object array); a missing file
+    raises FileNotFoundError.
+    """
     path = Path(path)
+    with open(path, "rb") as f:
+        head = f.read(4)
+    if head not in ZIP_MAGIC:
+        raise ValueError(f"{path}: not an .npz array file (it is not a zip archive)")
     try:
         with np.load(path, allow_pickle=False) as data:
             return {name: data[name] for name in data.files}
-    except FileNotFoundError:
-        raise
-    except Exception as err:  # zipfile, ValueError for object arrays, truncated files, ...
-        raise ValueError(f"{path}: not a readable .npz array file ({err})") from err
+    except ValueError as err:
+        if "pickle" in str(err).lower():  # numpy's words for an object array
+            raise ValueError(f"{path}: holds an object array, which would need pickle; "
+                             "dgcrl_ref stores and loads plain arrays only") from err
+        raise ValueError(f"{path}: damaged .npz array file ({err})") from err
+    except Exception as err:  # zipfile.BadZipFile, zlib.error, EOFError, OSError: a damaged archive
+        raise ValueError(f"{path}: damaged or truncated .npz array file "
+                         f"({type(err).__name__})") from err
 
 
 def save_bytes(path: Path, data: bytes) -> None:
@@ -72,3 +88,19 @@ def load_json(path: Path) -> Any:
         raise
     except (json.JSONDecodeError, UnicodeDecodeError) as err:
         raise ValueError(f"{path}: not valid JSON ({err})") from err
+
+
+def unwritable_reason(path: Path) -> str | None:
+    """Why files cannot be created at ``path`` (None if they can): a file stands in the way, or
+    the nearest existing folder refuses a trial file (the test is made, not guessed from bits)."""
+    for place in (Path(path), *Path(path).parents):
+        if place.exists():
+            if not place.is_dir():
+                return f"{place} is a file, not a directory"
+            try:
+                with tempfile.TemporaryFile(dir=place):
+                    return None
+            except OSError as err:
+                return f"{place} cannot be written ({err.strerror or err})"
+    return None
+

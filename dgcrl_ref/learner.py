@@ -5,7 +5,7 @@ core, PyTorch, a third party's) is chosen by name through :func:`make_learner`.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import NamedTuple, Protocol, runtime_checkable
 
@@ -131,6 +131,33 @@ def available_backends() -> list[str]:
     return sorted({ep.name for ep in entry_points(group=BACKEND_GROUP)})
 
 
+def backend_class(backend: str):
+    """The learner class registered as ``backend`` (ValueError, with the install hint, if none)."""
+    found = [ep for ep in entry_points(group=BACKEND_GROUP) if ep.name == backend]
+    if not found:
+        raise ValueError(
+            f"unknown backend {backend!r}; installed: {', '.join(available_backends()) or 'none'}"
+        )
+    try:
+        return found[0].load()
+    except ImportError as err:
+        extra = " (install it with: pip install 'dgcrl-ref[torch]')" if backend == "torch" else ""
+        raise ValueError(f"backend {backend!r} is registered but cannot be imported: {err}{extra}") from err
+
+
+def check_device(backend: str, device: str) -> None:
+    """Refuse (ValueError) a device that ``backend`` lacks or that this machine does not have.
+
+    A backend class may define ``check_device(device)``; one without it computes on the CPU only.
+    """
+    cls = backend_class(backend)
+    if hasattr(cls, "check_device"):
+        cls.check_device(device)
+    elif device != "cpu":
+        raise ValueError(f"the {backend} backend computes on the CPU only, not on {device!r} "
+                         "(the torch backend runs on GPUs: --backend torch)")
+
+
 def make_learner(
     backend: str,
     obs_dim: int,
@@ -138,17 +165,10 @@ def make_learner(
     max_action: float,
     config: TD3Config,
     rng: np.random.Generator,
-    **options,
+    device: str = "cpu",
 ) -> Learner:
-    """Create a learner of the named backend; ``options`` go to the backend (e.g. ``device``)."""
-    found = [ep for ep in entry_points(group=BACKEND_GROUP) if ep.name == backend]
-    if not found:
-        raise ValueError(
-            f"unknown backend {backend!r}; installed: {', '.join(available_backends()) or 'none'}"
-        )
-    try:
-        cls = found[0].load()
-    except ImportError as err:
-        extra = " (install it with: pip install 'dgcrl-ref[torch]')" if backend == "torch" else ""
-        raise ValueError(f"backend {backend!r} is registered but cannot be imported: {err}{extra}") from err
+    """Create a learner of the named backend; ``device`` goes to backends that have devices."""
+    check_device(backend, device)
+    cls = backend_class(backend)
+    options = {} if device == "cpu" else {"device": device}
     return cls(obs_dim, act_dim, max_action, config, rng, **options)

@@ -20,11 +20,20 @@ class Progress:
         self.enabled = enabled
         self.tty = enabled and hasattr(self.stream, "isatty") and self.stream.isatty()
         self.start = time.monotonic()
+        self.skipped = 0
+        """Episodes done before this process started (resumed runs): counted, not timed."""
         self._last_draw = 0.0
 
     def skip(self, episodes: int) -> None:
-        """Count work already done by an earlier (resumed) run, without timing it."""
-        self.total = max(self.total - episodes, 1)
+        """Count work an earlier process already did (a resumed run): the percentage goes on from
+        the run's start, and the ETA uses only the episodes timed here."""
+        self.done += episodes
+        self.skipped += episodes
+
+    def eta(self, now: float) -> float:
+        """Seconds left at the rate measured over this process's episodes."""
+        timed = self.done - self.skipped
+        return (now - self.start) / timed * (self.total - self.done) if timed else 0.0
 
     def episode(self, seed: int, task: int, tasks: int, episode: int, episodes: int,
                 h: int, ret: float) -> None:
@@ -35,17 +44,16 @@ class Progress:
         if now - self._last_draw < 0.2 and episode + 1 < episodes:
             return
         self._last_draw = now
-        elapsed = now - self.start
-        eta = elapsed / self.done * (self.total - self.done)
+        elapsed, eta = now - self.start, self.eta(now)
         line = (f"seed {seed} | task {task + 1}/{tasks} | episode {episode + 1}/{episodes} "
                 f"| h {h:3d} | return {ret:9.3f} | {100 * self.done / self.total:5.1f}% "
                 f"| elapsed {_clock(elapsed)} | ETA {_clock(eta)}")
         self.stream.write("\r" + line.ljust(110))
         self.stream.flush()
 
-    def message(self, text: str) -> None:
-        """A line that stays (task summaries, files written)."""
-        if not self.enabled:
+    def message(self, text: str, always: bool = False) -> None:
+        """A line that stays (task summaries, files written); ``always``: even when disabled."""
+        if not (self.enabled or always):
             return
         if self.tty:
             self.stream.write("\r" + " " * 110 + "\r")

@@ -62,6 +62,8 @@ class Repository:
         self.act_dim = act_dim
         self.horizon = horizon
         self._demos: list[Demonstration] = []
+        self.provenance: dict = {}
+        """How the repository was made (command, budget, library versions); saved as JSON."""
         self._padded: tuple[np.ndarray, np.ndarray] | None = None
 
     def __len__(self) -> int:
@@ -149,33 +151,72 @@ class Repository:
             "horizon": self.horizon,
             "count": len(self),
             "sources": [d.source for d in self._demos],
+            **({"provenance": self.provenance} if self.provenance else {}),
         })
 
     @classmethod
     def load(cls, directory: Path) -> "Repository":
-        """Read a repository written by :meth:`save`; any damage is reported with the file name."""
+        """Read a repository written by :meth:`save`.
+
+        Raises FileNotFoundError when ``directory`` holds no repository, and ValueError naming
+        the file and the fault for anything damaged: JSON of the wrong types, arrays of the
+        wrong shapes or kinds, lengths out of range, non-finite actions or returns.
+        """
         directory = Path(directory)
         meta_path, arrays_path = directory / META_FILE, directory / ARRAYS_FILE
+        if not directory.is_dir():
+            raise FileNotFoundError(f"{directory}: not a directory (a repository is a folder "
+                                    f"holding {META_FILE} and {ARRAYS_FILE})")
         for path in (meta_path, arrays_path):
             if not path.is_file():
                 raise FileNotFoundError(f"{path}: missing (not a dgcrl_ref repository directory?)")
-        meta = load_json(meta_path)
-        if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-            raise ValueError(f"{meta_path}: not a dgcrl_ref repository (expected format {FORMAT!r})")
-        arrays = load_npz(arrays_path)
-        try:
-            repo = cls(int(meta["act_dim"]), int(meta["horizon"]))
-            n = int(meta["count"])
-            actions, lengths = arrays["actions"], arrays["lengths"]
-            if actions.shape != (n, repo.horizon, repo.act_dim) or lengths.shape != (n,):
-                raise ValueError(f"array shapes {actions.shape}, {lengths.shape} do not match "
-                                 f"count {n}, horizon {repo.horizon}, act_dim {repo.act_dim}")
-            for i in range(n):
-                repo.add(actions[i, : int(lengths[i])], meta["sources"][i], arrays["task"][i],
-                         arrays["episode"][i], arrays["stored_return"][i])
-        except (KeyError, IndexError, TypeError, ValueError) as err:
-            raise ValueError(f"{directory}: damaged repository ({type(err).__name__}: {err})") from err
+        meta = _checked_meta(meta_path, load_json(meta_path))
+        arrays = _checked_arrays(arrays_path, load_npz(arrays_path), meta)
+        repo = cls(meta["act_dim"], meta["horizon"])
+        repo.provenance = meta.get("provenance", {})
+        for i in range(meta["count"]):
+            try:
+                repo.add(arrays["actions"][i, : int(arrays["lengths"][i])], meta["sources"][i],
+                         arrays["task"][i], arrays["episode"][i], arrays["stored_return"][i])
+            except ValueError as err:
+                raise ValueError(f"{arrays_path}: demonstration {i}: {err}") from err
         return repo
+
+
+def _checked_meta(path: Path, meta) -> dict:
+    """The metadata of repository.json, or ValueError naming what is wrong."""
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a dgcrl_ref repository (expected format {FORMAT!r})")
+    for key in ("act_dim", "horizon", "count"):
+        value = meta.get(key)
+        if not isinstance(value, int) or isinstance(value, bool) or value < (0 if key == "count" else 1):
+            raise ValueError(f"{path}: {key!r} must be a {'non-negative' if key == 'count' else 'positive'} "
+                             f"integer, got {value!r}")
+    sources = meta.get("sources")
+    if not isinstance(sources, list) or len(sources) != meta["count"]:
+        raise ValueError(f"{path}: 'sources' must be a list of {meta['count']} entries")
+    if not isinstance(meta.get("provenance", {}), dict):
+        raise ValueError(f"{path}: 'provenance' must be an object")
+    return meta
+
+
+def _checked_arrays(path: Path, arrays: dict, meta: dict) -> dict:
+    """The arrays of demonstrations.npz, checked against the metadata (ValueError if not)."""
+    n, shapes = meta["count"], {"actions": (meta["count"], meta["horizon"], meta["act_dim"])}
+    shapes.update({name: (n,) for name in ("lengths", "task", "episode", "stored_return")})
+    for name, shape in shapes.items():
+        if name not in arrays:
+            raise ValueError(f"{path}: array {name!r} is missing")
+        value = arrays[name]
+        kinds = "f" if name in ("actions", "stored_return") else "iu"
+        if value.shape != shape or value.dtype.kind not in kinds:
+            raise ValueError(f"{path}: array {name!r} has {value.dtype} {value.shape}, expected "
+                             f"{'float' if kinds == 'f' else 'integer'} {shape}")
+    lengths = arrays["lengths"]
+    if n and not ((1 <= lengths) & (lengths <= meta["horizon"])).all():
+        raise ValueError(f"{path}: demonstration lengths must lie in [1, {meta['horizon']}], "
+                         f"got {int(lengths.min())}..{int(lengths.max())}")
+    return arrays
 
 
 def replay_returns(env, repository: Repository, continuation: Policy) -> np.ndarray:

@@ -1,159 +1,50 @@
-"""One experiment run: an environment, a method, a seed, the paper's protocol (method page 5-6).
+"""One experiment run: an environment, a method, a seed, the paper's protocol (SPEC.md section 3).
 
 A run directory holds::
 
-    config.json      the resolved configuration
+    config.json      the resolved configuration (dgcrl_ref.config.RunConfig)
     tasks.npz        the task sequence ("tasks", shape (N, task_dim))
     results.npz      learning_curves (N, E), horizons (N, E), p_end_of_task (N,), p_final (N,),
                      initial_thresholds (N,), demonstrations_added (N,)
-    summary.json     average performance, forgetting, wall time, machine
+    summary.json     average performance, forgetting, wall time, machine, library versions
     repository/      the final demonstration repository (methods that keep one)
     checkpoint/      the latest per-task checkpoint (kept, so a finished run can be inspected)
 """
 from __future__ import annotations
 
 import dataclasses
-import os
-import platform
 import time
-from dataclasses import dataclass
-from importlib.resources import files
 from pathlib import Path
 
-import gymnasium as gym
 import numpy as np
 
-import dgcrl_ref  # noqa: F401  (registers the environments)
 from dgcrl_ref import checkpoint, metrics
-from dgcrl_ref.curriculum import CurriculumConfig, TaskRecord, evaluate_agent, learn_task
-from dgcrl_ref.io import load_json, load_npz, save_json, save_npz
-from dgcrl_ref.learner import TD3Config, action_bound, make_learner
-from dgcrl_ref.presets import EVALUATION_TASK_SEED, get_preset
+from dgcrl_ref.config import (
+    LEARNING_METHODS,
+    REPOSITORY_METHODS,
+    RunConfig,
+    RunError,
+    curriculum_config,
+    load_initial_repository,
+    make_env,
+)
+from dgcrl_ref.curriculum import TaskRecord, evaluate_agent, learn_task
+from dgcrl_ref.io import load_json, load_npz, save_json, save_npz, unwritable_reason
+from dgcrl_ref.learner import action_bound, make_learner
+from dgcrl_ref.presets import get_preset
 from dgcrl_ref.progress import Progress
+from dgcrl_ref.provenance import machine_info, versions
 from dgcrl_ref.replay import ReplayBuffer
-from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import zero_policy
-
-METHODS = ("dgcrl", "naive", "reference", "itr", "etr")
-"""dgcrl (the paper), naive (one TD3 through all tasks), reference (TD3 from scratch per task),
-itr / etr (execute the best demonstration of the initial / DGCRL-grown repository)."""
-LEARNING_METHODS = ("dgcrl", "naive", "reference")
-REPOSITORY_METHODS = ("dgcrl", "itr", "etr")
-
-
-class RunError(ValueError):
-    """A bad configuration or run directory, found before any work starts."""
-
-
-@dataclass(frozen=True)
-class RunConfig:
-    """The resolved configuration of one run, saved as config.json."""
-
-    env: str
-    """CLI environment name (dgcrl_ref.presets.PRESETS)."""
-    method: str
-    """One of METHODS."""
-    seed: int
-    """Seeds every random draw of the run (learner, minibatches, demonstration subsample)."""
-    tasks: int
-    """N, tasks in the sequence (50 in the paper)."""
-    episodes: int
-    """E, episodes per task."""
-    task_seed: int
-    """Seed of the task sequence (the same for every method and run seed)."""
-    reset: str
-    """Learner reset at each task: both / actor / critic / none."""
-    beta_schedule: str
-    noise_schedule: str
-    exploration_noise: float
-    delta_h: int
-    batch_size: int
-    buffer_size: int
-    demos: str | None
-    """Repository directory; None means the initial set shipped with the package."""
-    demo_fraction: float
-    """Fraction of the initial repository kept (sensitivity study: 0.2, 0.6, 1.0)."""
-    backend: str
-    device: str
-    td3: TD3Config
-
-    def to_json(self) -> dict:
-        return dataclasses.asdict(self)
-
-    @classmethod
-    def from_json(cls, data: dict) -> "RunConfig":
-        data = dict(data)
-        data["td3"] = TD3Config(**{**data["td3"], "hidden": tuple(data["td3"]["hidden"])})
-        return cls(**data)
-
-
-def resolve_config(env: str, method: str = "dgcrl", seed: int = 6, **overrides) -> RunConfig:
-    """The paper's settings for ``env`` and ``method`` (table A.1), with ``overrides`` applied.
-
-    ``overrides`` may name any RunConfig field, and ``hidden``/``dtype`` for the learner.
-    """
-    preset = get_preset(env)
-    if method not in METHODS:
-        raise RunError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
-    td3_fields = {k: overrides.pop(k) for k in ("hidden", "dtype", "layer_norm") if k in overrides}
-    default_reset = {"naive": "none", "reference": "both"}.get(method, "both")
-    if method != "dgcrl" and overrides.get("reset") not in (None, default_reset):
-        raise RunError(f"--reset applies to dgcrl only ({method} always uses {default_reset!r})")
-    values = dict(
-        env=env, method=method, seed=seed, tasks=50, episodes=preset.episodes,
-        task_seed=EVALUATION_TASK_SEED, reset=default_reset, beta_schedule="paper",
-        noise_schedule="constant", exploration_noise=preset.exploration_noise,
-        delta_h=preset.delta_h, batch_size=preset.batch_size, buffer_size=preset.buffer_size,
-        demos=None, demo_fraction=1.0, backend="numpy", device="cpu",
-        td3=dataclasses.replace(preset.td3, **td3_fields),
-    )
-    values.update({k: v for k, v in overrides.items() if v is not None})
-    config = RunConfig(**values)
-    _validate(config)
-    return config
-
-
-def _validate(config: RunConfig) -> None:
-    for name in ("tasks", "episodes", "batch_size", "buffer_size"):
-        if getattr(config, name) <= 0:
-            raise RunError(f"--{name.replace('_', '-')} must be positive, got {getattr(config, name)}")
-    if config.delta_h < 0 or config.exploration_noise < 0:
-        raise RunError("delta_h and exploration_noise must be non-negative")
-    if not 0 < config.demo_fraction <= 1:
-        raise RunError(f"demonstration fraction must be in (0, 1], got {config.demo_fraction}")
-    if config.method == "etr" and config.demos is None:
-        raise RunError("etr executes a DGCRL-grown repository: pass --demos DGCRL_RUN_DIR")
-    if config.demos is not None and not Path(config.demos).exists():
-        raise RunError(f"demonstration repository {config.demos} does not exist")
-    try:
-        curriculum_config(config)
-    except ValueError as err:
-        raise RunError(str(err)) from err
-
-
-def curriculum_config(config: RunConfig) -> CurriculumConfig:
-    """The curriculum's share of a run's configuration (validated by CurriculumConfig)."""
-    return CurriculumConfig(
-        episodes=config.episodes, delta_h=config.delta_h, batch_size=config.batch_size,
-        exploration_noise=config.exploration_noise, noise_schedule=config.noise_schedule,
-        beta_schedule=config.beta_schedule, reset=config.reset,
-        use_demonstrations=config.method == "dgcrl")
-
-
-def shipped_demos_dir(env: str) -> Path:
-    """Where the package keeps the initial demonstrations it ships for ``env``."""
-    return Path(str(files("dgcrl_ref") / "data" / "initial_demos" / env))
-
-
-def repository_dir(path: str | Path) -> Path:
-    """Accept a repository directory or a run directory that contains ``repository/``."""
-    path = Path(path)
-    return path / "repository" if (path / "repository").is_dir() else path
 
 
 def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
-    """Refuse to start in a directory that holds another run, or a run without ``--resume``."""
+    """Refuse a run directory that cannot take this run: a file, a place that cannot be written,
+    a folder holding another run or anything else, a run without ``resume``."""
     run_dir = Path(run_dir)
+    reason = unwritable_reason(run_dir)
+    if reason:
+        raise RunError(f"{reason}: choose another --out")
     if not run_dir.exists() or not any(run_dir.iterdir()):
         return
     config_path = run_dir / "config.json"
@@ -171,6 +62,16 @@ def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
                 if getattr(stored, f.name) != getattr(config, f.name)]
         raise RunError(f"{run_dir} holds a run with a different configuration "
                        f"(differs in: {', '.join(diff)}); choose another --out")
+    root = run_dir / "checkpoint"
+    if (root / checkpoint.LATEST).is_file() and not is_complete(run_dir):
+        files = checkpoint.expected_files(config.method in LEARNING_METHODS,
+                                          config.method in LEARNING_METHODS, config.method == "dgcrl")
+        checkpoint.verified_folder(root, config.tasks, files)
+
+
+def holds_run(run_dir: Path) -> bool:
+    """Whether ``run_dir`` holds a run that ``--resume`` can continue (or that is finished)."""
+    return (Path(run_dir) / "config.json").is_file()
 
 
 def is_complete(run_dir: Path) -> bool:
@@ -182,9 +83,8 @@ class _Run:
 
     def __init__(self, config: RunConfig, run_dir: Path):
         self.config, self.run_dir = config, Path(run_dir)
-        preset = get_preset(config.env)
-        self.env = gym.make(preset.env_id)
-        self.tasks = preset.sample_tasks(config.tasks, config.task_seed)
+        self.env = make_env(config.env)
+        self.tasks = get_preset(config.env).sample_tasks(config.tasks, config.task_seed)
         learner_seq, batch_seq, subsample_seq = np.random.SeedSequence(config.seed).spawn(3)
         self.batch_rng = np.random.default_rng(batch_seq)
         obs_dim = self.env.observation_space.shape[0]
@@ -195,13 +95,14 @@ class _Run:
                 max_action = action_bound(self.env.action_space)
             except ValueError as err:
                 raise RunError(str(err)) from err
-            options = {} if config.device == "cpu" else {"device": config.device}
             self.learner = make_learner(config.backend, obs_dim, act_dim, max_action, config.td3,
-                                        np.random.default_rng(learner_seq), **options)
+                                        np.random.default_rng(learner_seq), device=config.device)
             self.buffer = ReplayBuffer(obs_dim, act_dim, config.buffer_size)
         self.repository = None
         if config.method in REPOSITORY_METHODS:
-            self.repository = self._initial_repository(np.random.default_rng(subsample_seq), act_dim)
+            repo = load_initial_repository(config, self.env)
+            self.repository = (repo if config.demo_fraction == 1.0 else
+                               repo.subsample(config.demo_fraction, np.random.default_rng(subsample_seq)))
         N, E = config.tasks, config.episodes
         self.arrays = {
             "learning_curves": np.full((N, E), np.nan),
@@ -211,17 +112,6 @@ class _Run:
             "demonstrations_added": np.zeros(N, dtype=np.int64),
         }
         self.tasks_done, self.elapsed = 0, 0.0
-
-    def _initial_repository(self, rng: np.random.Generator, act_dim: int) -> Repository:
-        c = self.config
-        path = repository_dir(c.demos) if c.demos is not None else shipped_demos_dir(c.env)
-        if not (path / "repository.json").is_file():
-            raise RunError(f"no demonstration repository at {path}" + (
-                "" if c.demos else f"; build one with: python -m dgcrl_ref build-demos {c.env}"))
-        repo = Repository.load(path)
-        if repo.act_dim != act_dim:
-            raise RunError(f"{path}: demonstrations have act_dim {repo.act_dim}, {c.env} needs {act_dim}")
-        return repo if c.demo_fraction == 1.0 else repo.subsample(c.demo_fraction, rng)
 
     @property
     def act(self):
@@ -242,15 +132,23 @@ class _Run:
             repository=self.repository if self.config.method == "dgcrl" else None)
 
     def restore_checkpoint(self) -> bool:
+        """Continue from the latest checkpoint, verified byte by byte (CheckpointError if damaged)."""
         root = self.run_dir / "checkpoint"
         if not (root / checkpoint.LATEST).is_file():
             return False
-        done, arrays, state, repo = checkpoint.load_checkpoint(root, self.learner, self.buffer)
-        self.tasks_done, self.elapsed = done, float(state["elapsed_s"])
+        shapes = {name: array.shape for name, array in self.arrays.items()}
+        done, arrays, state, repo = checkpoint.load_checkpoint(
+            root, self.config.tasks, shapes, self.learner, self.buffer,
+            repository=self.config.method == "dgcrl")
+        try:
+            self.elapsed = float(state["elapsed_s"])
+            self.batch_rng.bit_generator.state = state["batch_rng"]
+            if self.learner is not None:
+                self.learner.rng.bit_generator.state = state["learner_rng"]
+        except (KeyError, TypeError, ValueError) as err:
+            raise checkpoint.CheckpointError(f"{root}: damaged random-generator state ({err})") from err
+        self.tasks_done = done
         self.arrays.update(arrays)
-        self.batch_rng.bit_generator.state = state["batch_rng"]
-        if self.learner is not None:
-            self.learner.rng.bit_generator.state = state["learner_rng"]
         if repo is not None:
             self.repository = repo
         return True
@@ -274,7 +172,7 @@ class _Run:
         return TaskRecord(np.full(c.episodes, r), np.zeros(c.episodes, dtype=np.int64), r, 0)
 
     def evaluate(self, i: int) -> float:
-        """p_i with the current policy and repository (method page 5)."""
+        """p_i with the current policy and repository (SPEC.md section 4)."""
         self.env.unwrapped.set_task(self.tasks[i])
         return evaluate_agent(self.env, self.act, self.repository)
 
@@ -330,25 +228,12 @@ def _finish(state: _Run, command: str) -> dict:
         "repository_size": None if state.repository is None else len(state.repository),
         "wall_time_s": round(state.elapsed, 3),
         "machine": machine_info(),
+        "backend": c.backend if c.method in LEARNING_METHODS else None,
+        "versions": versions(),
         "command": command,
     }
     save_json(state.run_dir / "summary.json", summary)
     return summary
-
-
-def machine_info() -> dict:
-    """Where a run ran: CPU model and count, platform, Python and NumPy versions."""
-    return {"cpu": _cpu_model(), "cpus": os.cpu_count(), "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": np.__version__}
-
-
-def _cpu_model() -> str:
-    cpuinfo = Path("/proc/cpuinfo")  # Linux; elsewhere platform.processor() is the best guess
-    if cpuinfo.is_file():
-        for line in cpuinfo.read_text().splitlines():
-            if line.startswith("model name"):
-                return line.split(":", 1)[1].strip()
-    return platform.processor()
 
 
 def load_results(run_dir: Path) -> dict[str, np.ndarray]:

@@ -269,7 +269,10 @@ class NumpyTD3:
             self.critic_optimizer.reset()
 
     def _load_net(self, net: str, params: dict[str, np.ndarray]) -> None:
-        getattr(self, net).load({name: params[f"{net}.{name}"] for name in getattr(self, net).p})
+        try:
+            getattr(self, net).load({name: params[f"{net}.{name}"] for name in getattr(self, net).p})
+        except ValueError as err:  # MLP.load names the parameter within the network
+            raise ValueError(f"{net}.{err}") from err
 
     def get_params(self) -> dict[str, np.ndarray]:
         """Online and target parameters, float64, PyTorch layout (names: module docstring)."""

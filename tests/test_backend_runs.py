@@ -3,6 +3,7 @@ import numpy as np
 import pytest
 
 from dgcrl_ref import runner
+from dgcrl_ref.config import resolve_config
 from dgcrl_ref.repository import Repository
 
 pytest.importorskip("torch", reason="the torch backend needs torch")
@@ -11,7 +12,7 @@ pytest.importorskip("torch", reason="the torch backend needs torch")
 def test_dgcrl_curves_agree_across_backends_in_float64(tmp_path, demos):
     results = {}
     for backend in ("numpy", "torch"):
-        config = runner.resolve_config("navigation-v3", "dgcrl", 6, tasks=2, episodes=4,
+        config = resolve_config("navigation-v3", "dgcrl", 6, tasks=2, episodes=4,
                                        hidden=(32, 32), batch_size=32, dtype="float64",
                                        backend=backend, demos=str(demos / "v3"))
         runner.run(config, tmp_path / backend)

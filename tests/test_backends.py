@@ -2,7 +2,13 @@
 import numpy as np
 import pytest
 
-from dgcrl_ref.learner import Batch, Learner, TD3Config, available_backends, make_learner
+from dgcrl_ref.learner import (
+    Batch,
+    Learner,
+    TD3Config,
+    available_backends,
+    make_learner,
+)
 from dgcrl_ref.td3 import NumpyTD3
 
 torch = pytest.importorskip("torch", reason="the torch backend needs torch")

@@ -1,13 +1,13 @@
 """Invariants of the curriculum loop (Algorithm 1), on a toy environment and a toy learner."""
 import numpy as np
 import pytest
+from fakes import LinearLearner, make_point_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dgcrl_ref.curriculum import CurriculumConfig, learn_task, reset_learner
 from dgcrl_ref.replay import ReplayBuffer
 from dgcrl_ref.repository import Repository
-from fakes import LinearLearner, make_point_env
 
 HORIZON = 15
 

@@ -9,15 +9,16 @@ import pytest
 pytest.importorskip("mujoco", reason="MuJoCo not installed: pip install 'dgcrl-ref[mujoco]'")
 
 import gymnasium as gym  # noqa: E402
+import mujoco  # noqa: E402
 from gymnasium.envs.mujoco.mujoco_env import MujocoEnv  # noqa: E402
 from gymnasium.utils.env_checker import check_env  # noqa: E402
 
 import dgcrl_ref.envs  # noqa: E402,F401  (registers the ids)
-from dgcrl_ref.envs import HORIZON  # noqa: E402
-from dgcrl_ref.envs import locomotion  # noqa: E402
+from dgcrl_ref.envs import (
+    HORIZON,  # noqa: E402
+    locomotion,  # noqa: E402
+)
 from dgcrl_ref.envs.locomotion import BODIES, MujocoWarning, sample_velocity_tasks  # noqa: E402
-
-import mujoco  # noqa: E402
 
 ENV_IDS = {
     "hopper": "dgcrl_ref/HopperVel-v0",

@@ -21,3 +21,23 @@ def test_package_never_unpickles_or_uses_the_global_rng():
     offenders = [f"{path.relative_to(ROOT)}:{n}" for path in sources
                  for n, line in enumerate(path.read_text().splitlines(), 1) if forbidden.search(line)]
     assert offenders == []
+
+
+def _requirement_names(text: str) -> set[str]:
+    return {re.split(r"[\[<>=!~ ;]", req.strip().strip('"'))[0].lower().replace("_", "-")
+            for req in re.findall(r'"([A-Za-z][^"]*)"', text)}
+
+
+def test_every_install_goes_through_the_lock_file():
+    readme = (ROOT / "README.md").read_text()
+    ci = (ROOT / ".ci" / "run").read_text()
+    installs = [line for text in (readme, ci) for line in text.splitlines()
+                if "pip install" in line and not line.lstrip().startswith("#") and "-e" in line]
+    assert len(installs) >= 3 and all("-c lock.txt" in line for line in installs), installs
+    lock = [line for line in (ROOT / "lock.txt").read_text().splitlines()
+            if line and not line.startswith("#")]
+    assert all(re.fullmatch(r"[A-Za-z0-9_.\-]+==[A-Za-z0-9_.+\-]+", line) for line in lock)
+    locked = {line.split("==")[0].lower().replace("_", "-") for line in lock}
+    pyproject = (ROOT / "pyproject.toml").read_text()
+    deps = pyproject[pyproject.index("dependencies"):pyproject.index("[project.scripts]")]
+    assert _requirement_names(deps) - {"dgcrl-ref"} <= locked

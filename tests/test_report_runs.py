@@ -2,6 +2,7 @@
 import pytest
 
 from dgcrl_ref import report, runner
+from dgcrl_ref.config import options_for, resolve_config
 
 
 @pytest.fixture(scope="module")
@@ -10,8 +11,8 @@ def run_root(tmp_path_factory, demos):
     for method in ("dgcrl", "naive", "reference", "itr"):
         for seed in (6, 14):
             demos_dir = str(demos / "v3") if method in ("dgcrl", "itr") else None
-            config = runner.resolve_config("navigation-v3", method, seed, tasks=3, episodes=3,
-                                           hidden=(16, 16), batch_size=32, demos=demos_dir)
+            config = resolve_config("navigation-v3", method, seed, tasks=3, episodes=3, **options_for(
+                method, hidden=(16, 16), batch_size=32, demos=demos_dir))
             runner.run(config, root / method / f"seed_{seed}")
     return root
 

@@ -3,12 +3,12 @@ import json
 
 import numpy as np
 import pytest
+from fakes import LinearLearner, make_point_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from dgcrl_ref.repository import Repository, _replay_batched, replay_returns
 from dgcrl_ref.rollout import run_episode, zero_policy
-from fakes import LinearLearner, make_point_env
 
 H = 15
 
@@ -145,7 +145,7 @@ def test_load_refuses_inconsistent_counts(tmp_path):
     meta = json.loads((repo_dir / "repository.json").read_text())
     meta["count"] = 5
     (repo_dir / "repository.json").write_text(json.dumps(meta))
-    with pytest.raises(ValueError, match="damaged repository"):
+    with pytest.raises(ValueError, match="sources. must be a list of 5"):
         Repository.load(repo_dir)
 
 

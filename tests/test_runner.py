@@ -5,6 +5,7 @@ import numpy as np
 import pytest
 
 from dgcrl_ref import cli, runner
+from dgcrl_ref.config import RunError, options_for, resolve_config
 from dgcrl_ref.io import load_npz
 from dgcrl_ref.repository import Repository
 
@@ -12,7 +13,7 @@ TINY = dict(tasks=3, episodes=3, hidden=(16, 16), batch_size=32)
 
 
 def tiny_config(env="navigation-v3", method="dgcrl", seed=6, demos_dir=None, **extra):
-    return runner.resolve_config(env, method, seed, **{**TINY, "demos": demos_dir, **extra})
+    return resolve_config(env, method, seed, **options_for(method, **{**TINY, "demos": demos_dir, **extra}))
 
 
 def results(run_dir):
@@ -30,6 +31,7 @@ def test_every_method_runs_on_every_version(tmp_path, demos, version, method):
     assert res["p_final"].shape == (3,) and np.isfinite(res["p_end_of_task"]).all()
     assert summary["average_performance"] == pytest.approx(res["p_final"].mean())
     assert summary["forgetting"] == pytest.approx((res["p_end_of_task"] - res["p_final"]).mean())
+    assert summary["versions"]["numpy"] == np.__version__ and "gymnasium" in summary["versions"]
     if method == "itr":  # no learning: a flat curve and nothing forgotten
         assert np.all(res["learning_curves"] == res["learning_curves"][:, :1])
         assert summary["forgetting"] == 0
@@ -90,7 +92,7 @@ def test_resume_equals_uninterrupted(tmp_path, demos, monkeypatch, method):
         runner.run(config, tmp_path / "cut")
     monkeypatch.setattr(runner._Run, "save_checkpoint", original)
     assert not (tmp_path / "cut" / "summary.json").exists()
-    with pytest.raises(runner.RunError, match="--resume"):
+    with pytest.raises(RunError, match="--resume"):
         runner.run(config, tmp_path / "cut")
     runner.run(config, tmp_path / "cut", resume=True)
     whole, cut = results(tmp_path / "whole"), results(tmp_path / "cut")
@@ -100,7 +102,7 @@ def test_resume_equals_uninterrupted(tmp_path, demos, monkeypatch, method):
 
 def test_resume_refuses_a_different_configuration(tmp_path, demos):
     runner.run(tiny_config(demos_dir=str(demos / "v3")), tmp_path / "run")
-    with pytest.raises(runner.RunError, match="different configuration"):
+    with pytest.raises(RunError, match="different configuration"):
         runner.run(tiny_config(demos_dir=str(demos / "v3"), episodes=4), tmp_path / "run", resume=True)
 
 
@@ -121,7 +123,7 @@ def cli_run(capsys, *args):
     (["navigation-v3", "--demos", "/no/such/repository"], "does not exist"),
     (["navigation-v3", "--demos", "1.5"], "fraction"),
     (["navigation-v3", "--method", "etr"], "--demos"),
-    (["navigation-v3", "--method", "naive", "--reset", "actor"], "dgcrl only"),
+    (["navigation-v3", "--method", "naive", "--reset", "actor"], "does not apply"),
     (["navigation-v3", "--backend", "jax"], "unknown backend"),
     (["navigation-v3", "--seeds", "6", "6"], "twice"),
 ])

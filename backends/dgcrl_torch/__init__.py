@@ -16,7 +16,13 @@ import torch
 from torch import nn
 
 from dgcrl_ref.learner import Batch, TD3Config, add_exploration_noise
-from dgcrl_ref.td3 import NETWORKS, check_param_names, initial_params, network_sizes, param_names
+from dgcrl_ref.td3 import (
+    NETWORKS,
+    check_param_names,
+    initial_params,
+    network_sizes,
+    param_names,
+)
 
 _DTYPES = {"float32": torch.float32, "float64": torch.float64}
 
@@ -54,6 +60,23 @@ class TorchTD3:
     Args:
         device: "cpu" or "cuda" (any torch device string).
     """
+
+    @staticmethod
+    def check_device(device: str) -> None:
+        """Refuse (ValueError) a device string torch cannot parse or a device this machine lacks."""
+        try:
+            parsed = torch.device(device)
+        except (RuntimeError, TypeError) as err:
+            raise ValueError(f"{device!r} is not a torch device (examples: cpu, cuda, cuda:1)") from err
+        if parsed.type == "cuda":
+            if not torch.cuda.is_available():
+                raise ValueError(f"device {device!r}: CUDA is not available to torch on this machine")
+            if parsed.index is not None and parsed.index >= torch.cuda.device_count():
+                raise ValueError(f"device {device!r}: this machine has {torch.cuda.device_count()} CUDA device(s)")
+        elif parsed.type == "mps" and not torch.backends.mps.is_available():
+            raise ValueError(f"device {device!r}: MPS is not available to torch on this machine")
+        elif parsed.type not in ("cpu", "cuda", "mps"):
+            raise ValueError(f"device {device!r}: the torch backend runs on cpu, cuda or mps")
 
     def __init__(
         self,

@@ -1,0 +1,88 @@
+"""What every command shares: one-line argument errors, argument types, and the exit codes of
+:mod:`dgcrl_ref.errors` (0 done, 2 bad input, 130 Ctrl-C, 1 a bug, with its traceback)."""
+from __future__ import annotations
+
+import argparse
+import errno
+import sys
+import traceback
+from typing import Callable
+
+from dgcrl_ref.errors import EXIT_BUG, EXIT_INTERRUPTED, EXIT_USAGE, UsageError
+
+BUG_REPORT = ("this is a bug in dgcrl_ref; please report it with the command you ran "
+              "and the traceback above")
+
+
+class ArgumentParser(argparse.ArgumentParser):
+    """argparse with the project's contract: a bad argument is one line on stderr, exit code 2."""
+
+    def error(self, message: str):
+        self.exit(EXIT_USAGE, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def _integer(text: str, what: str) -> int:
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from None
+
+
+def positive_int(text: str) -> int:
+    """An integer >= 1 (tasks, episodes, widths, budgets)."""
+    value = _integer(text, "a positive integer")
+    if value <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive integer")
+    return value
+
+
+def seed(text: str) -> int:
+    """A run seed: an integer >= 0 (numpy.random.SeedSequence takes no negative entropy)."""
+    value = _integer(text, "a seed (a non-negative integer)")
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a seed (a non-negative integer)")
+    return value
+
+
+def positive_float(text: str) -> float:
+    """A finite number > 0 (durations)."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not 0 < value < float("inf"):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a positive number")
+    return value
+
+
+def os_error_message(err: OSError) -> str:
+    """One line for a failed file operation, naming the file and what the system said."""
+    where = f"{err.filename}: " if err.filename else ""
+    reason = err.strerror or str(err)
+    if err.errno in (errno.ENOSPC, errno.EFBIG, errno.EDQUOT):
+        reason += " (the disk is full or a file-size limit was reached)"
+    return f"{where}{reason}"
+
+
+def run_command(prog: str, main: Callable[[], int]) -> int:
+    """Run ``main()`` under the exit-code contract of :mod:`dgcrl_ref.errors`.
+
+    ``main`` handles what it can say better itself (a run's Ctrl-C names the checkpoint);
+    whatever escapes is mapped here: UsageError and OSError to one line and 2, KeyboardInterrupt
+    to 130, anything else is a bug: traceback, a request to report it, and 1.
+    """
+    try:
+        return main()
+    except UsageError as err:
+        print(f"{prog}: error: {err}", file=sys.stderr)
+        return EXIT_USAGE
+    except OSError as err:
+        print(f"{prog}: error: {os_error_message(err)}", file=sys.stderr)
+        return EXIT_USAGE
+    except KeyboardInterrupt:
+        print(f"\n{prog}: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
+    except Exception:  # noqa: BLE001  (the contract: any other exception is a bug, shown whole)
+        traceback.print_exc()
+        print(f"{prog}: {BUG_REPORT}", file=sys.stderr)
+        return EXIT_BUG

@@ -1,0 +1,302 @@
+"""The configuration of one run: the paper's settings per environment and method (table A.1),
+the options each method takes, and every check that can be made before any work starts."""
+from __future__ import annotations
+
+import dataclasses
+import math
+import os
+from dataclasses import dataclass
+from pathlib import Path
+
+import gymnasium as gym
+import numpy as np
+
+import dgcrl_ref.envs  # noqa: F401  (registers the environments)
+from dgcrl_ref.curriculum import CurriculumConfig
+from dgcrl_ref.envs import HORIZON
+from dgcrl_ref.errors import UsageError
+from dgcrl_ref.initial_demos import shipped_demos_dir
+from dgcrl_ref.learner import TD3Config, check_device
+from dgcrl_ref.mlp import num_params
+from dgcrl_ref.presets import EVALUATION_TASK_SEED, get_preset
+from dgcrl_ref.repository import Repository
+from dgcrl_ref.td3 import network_sizes
+
+METHODS = ("dgcrl", "naive", "reference", "itr", "etr")
+"""dgcrl (the paper), naive (one TD3 through all tasks), reference (TD3 from scratch per task),
+itr / etr (execute the best demonstration of the initial / DGCRL-grown repository)."""
+LEARNING_METHODS = ("dgcrl", "naive", "reference")
+REPOSITORY_METHODS = ("dgcrl", "itr", "etr")
+
+_LEARNER_KEYS = {"backend", "device", "dtype", "hidden", "layer_norm", "batch_size", "buffer_size",
+                 "noise_schedule", "exploration_noise"}
+_GUIDE_KEYS = {"reset", "beta_schedule", "delta_h"}
+OPTIONS_BY_METHOD = {
+    "dgcrl": _LEARNER_KEYS | _GUIDE_KEYS | {"demos", "demo_fraction"},
+    "naive": _LEARNER_KEYS,
+    "reference": _LEARNER_KEYS,
+    "itr": {"demos", "demo_fraction"},
+    "etr": {"demos"},
+}
+"""The method-specific settings each method uses; giving one it ignores is refused."""
+_WHAT_IT_DOES = {
+    "naive": "trains one TD3 agent through all tasks, with no demonstrations and no resets",
+    "reference": "trains TD3 from scratch on every task, with no demonstrations",
+    "itr": "executes the best initial demonstration, with no learner",
+    "etr": "executes a DGCRL-grown repository in full, with no learner",
+}
+FLAGS = {"beta_schedule": "--beta", "noise_schedule": "--noise", "demo_fraction": "--demos (a fraction)",
+         "demos": "--demos", "batch_size": "batch_size", "buffer_size": "buffer_size",
+         "delta_h": "delta_h", "exploration_noise": "exploration_noise", "layer_norm": "layer_norm"}
+"""How the error messages name a setting (the CLI flag where there is one)."""
+
+MEMORY_SHARE = 0.8
+"""A run whose estimated memory exceeds this share of the machine's physical memory is refused."""
+
+
+class RunError(UsageError):
+    """A bad configuration or run directory, found before any work starts (exit code 2)."""
+
+
+def flag(key: str) -> str:
+    return FLAGS.get(key, "--" + key.replace("_", "-"))
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """The resolved configuration of one run, saved as config.json."""
+
+    env: str
+    """CLI environment name, a key of :data:`dgcrl_ref.presets.PRESETS`."""
+    method: str
+    """One of :data:`METHODS`."""
+    seed: int
+    """Seeds every random draw of the run (learner, minibatches, demonstration subsample)."""
+    tasks: int
+    """N, tasks in the sequence (50 in the paper)."""
+    episodes: int
+    """E, episodes per task (table A.1)."""
+    task_seed: int
+    """Seed of the task sequence (the same for every method and run seed)."""
+    reset: str
+    """Learner reset at each task: both / actor / critic / none (SPEC.md section 3)."""
+    beta_schedule: str
+    """Rollback factor beta_t: "paper" (1.3 / 0.7 to 1 at 75%) or "fixed" (1.2)."""
+    noise_schedule: str
+    """Exploration noise: "constant" (table A.1) or "schedule" (0.08 to 0.01)."""
+    exploration_noise: float
+    """sigma of the exploration noise, a fraction of the action bound (table A.1)."""
+    delta_h: int
+    """Delta_h, the rollback step of the guide horizon (table A.1)."""
+    batch_size: int
+    """TD3 minibatch size (released code: 128 navigation, 16 MuJoCo)."""
+    buffer_size: int
+    """Replay capacity in transitions (released code: 1e6 navigation, 4e5 MuJoCo)."""
+    demos: str | None
+    """Initial repository directory (etr: the DGCRL run's); None: the set shipped for ``env``."""
+    demo_fraction: float
+    """Fraction of the initial repository kept (sensitivity study: 0.2, 0.6, 1.0)."""
+    backend: str
+    """Learner backend, an entry point of the ``dgcrl_ref.backends`` group (numpy, torch)."""
+    device: str
+    """Device of the backend (cpu; cuda for torch)."""
+    td3: TD3Config
+    """The learner's hyperparameters (table A.1)."""
+
+    def to_json(self) -> dict:
+        return dataclasses.asdict(self)
+
+    @classmethod
+    def from_json(cls, data: dict) -> "RunConfig":
+        data = dict(data)
+        data["td3"] = TD3Config(**{**data["td3"], "hidden": tuple(data["td3"]["hidden"])})
+        return cls(**data)
+
+
+def resolve_config(env: str, method: str = "dgcrl", seed: int = 6, **overrides) -> RunConfig:
+    """The paper's settings for ``env`` and ``method`` (table A.1), with ``overrides`` applied.
+
+    ``overrides`` may name any RunConfig field, and ``hidden``/``dtype``/``layer_norm`` for the
+    learner; None values are ignored. Raises RunError for anything that cannot run.
+    """
+    try:
+        preset = get_preset(env)
+    except ValueError as err:
+        raise RunError(str(err)) from err
+    if method not in METHODS:
+        raise RunError(f"unknown method {method!r}; choose from {', '.join(METHODS)}")
+    overrides = {k: v for k, v in overrides.items() if v is not None}
+    _refuse_ignored(method, overrides)
+    td3_fields = {k: overrides.pop(k) for k in ("hidden", "dtype", "layer_norm") if k in overrides}
+    values = dict(
+        env=env, method=method, seed=seed, tasks=50, episodes=preset.episodes,
+        task_seed=EVALUATION_TASK_SEED, reset={"naive": "none"}.get(method, "both"),
+        beta_schedule="paper", noise_schedule="constant",
+        exploration_noise=preset.exploration_noise, delta_h=preset.delta_h,
+        batch_size=preset.batch_size, buffer_size=preset.buffer_size, demos=None,
+        demo_fraction=1.0, backend="numpy", device="cpu",
+    )
+    unknown = overrides.keys() - values.keys()
+    if unknown:
+        raise RunError(f"unknown settings {sorted(unknown)}")
+    values.update(overrides)
+    try:
+        values["td3"] = dataclasses.replace(preset.td3, **td3_fields)
+    except (TypeError, ValueError) as err:
+        raise RunError(str(err)) from err
+    config = RunConfig(**values)
+    _validate(config)
+    return config
+
+
+def options_for(method: str, **options) -> dict:
+    """``options`` less the method-specific settings that ``method`` ignores: for code that
+    gives one set of options to every method (resolve_config refuses ignored ones)."""
+    method_specific = set().union(*OPTIONS_BY_METHOD.values())
+    return {k: v for k, v in options.items()
+            if k not in method_specific or k in OPTIONS_BY_METHOD[method]}
+
+
+def _refuse_ignored(method: str, overrides: dict) -> None:
+    method_specific = set().union(*OPTIONS_BY_METHOD.values())
+    ignored = [k for k in overrides if k in method_specific and k not in OPTIONS_BY_METHOD[method]]
+    if ignored:
+        raise RunError(f"{', '.join(sorted({flag(k) for k in ignored}))} does not apply to "
+                       f"--method {method}, which {_WHAT_IT_DOES[method]}")
+
+
+def _validate(config: RunConfig) -> None:
+    if not isinstance(config.seed, int) or isinstance(config.seed, bool) or config.seed < 0:
+        raise RunError(f"a seed is a non-negative integer, got {config.seed!r}")
+    for name in ("tasks", "episodes", "batch_size", "buffer_size"):
+        if getattr(config, name) <= 0:
+            raise RunError(f"{flag(name)} must be positive, got {getattr(config, name)}")
+    if config.delta_h < 0 or not config.exploration_noise >= 0:
+        raise RunError("delta_h and exploration_noise must be non-negative")
+    if not 0 < config.demo_fraction <= 1:
+        raise RunError(f"demonstration fraction must be in (0, 1], got {config.demo_fraction}")
+    if config.method == "etr" and config.demos is None:
+        raise RunError("etr executes a DGCRL-grown repository: pass --demos DGCRL_RUN_DIR")
+    if config.demos is not None and not Path(config.demos).exists():
+        raise RunError(f"demonstration repository {config.demos} does not exist")
+    if config.method in LEARNING_METHODS:
+        try:
+            check_device(config.backend, config.device)
+        except ValueError as err:
+            raise RunError(str(err)) from err
+    try:
+        curriculum_config(config)
+    except ValueError as err:
+        raise RunError(str(err)) from err
+    env = make_env(config.env)
+    _check_memory(config, env)
+    if config.method in REPOSITORY_METHODS:
+        load_initial_repository(config, env)
+
+
+def curriculum_config(config: RunConfig) -> CurriculumConfig:
+    """The curriculum's share of a run's configuration (validated by CurriculumConfig)."""
+    return CurriculumConfig(
+        episodes=config.episodes, delta_h=config.delta_h, batch_size=config.batch_size,
+        exploration_noise=config.exploration_noise, noise_schedule=config.noise_schedule,
+        beta_schedule=config.beta_schedule, reset=config.reset,
+        use_demonstrations=config.method == "dgcrl")
+
+
+def make_env(env: str) -> gym.Env:
+    """The Gymnasium environment of a CLI name; a missing simulator is a RunError with the hint."""
+    try:
+        return gym.make(get_preset(env).env_id)
+    except ImportError as err:
+        raise RunError(str(err)) from err
+
+
+# --------------------------------------------------------------------------- the initial repository
+
+
+def repository_dir(path: str | Path) -> Path:
+    """Accept a repository directory or a run directory that contains ``repository/``."""
+    path = Path(path)
+    return path / "repository" if (path / "repository").is_dir() else path
+
+
+def load_initial_repository(config: RunConfig, env: gym.Env) -> Repository:
+    """The run's starting repository (the shipped set, or ``config.demos``), checked against
+    the environment; RunError naming the file for anything that does not fit."""
+    path = shipped_demos_dir(config.env) if config.demos is None else repository_dir(config.demos)
+    try:
+        repo = Repository.load(path)
+    except FileNotFoundError as err:
+        hint = "" if config.demos else f"; build one with: python -m dgcrl_ref build-demos {config.env}"
+        raise RunError(f"no demonstration repository at {path}: {err}{hint}") from err
+    except ValueError as err:
+        raise RunError(f"damaged demonstration repository: {err}") from err
+    _check_fits(repo, path, env, config.env)
+    return repo
+
+
+ACTION_BOUND_TOLERANCE = 1e-6
+"""Relative slack on the action bound: float32 policies round max_action * tanh past it."""
+
+
+def _check_fits(repo: Repository, path: Path, env: gym.Env, name: str) -> None:
+    horizon, space = env.spec.max_episode_steps, env.action_space
+    if repo.act_dim != space.shape[0] or repo.horizon != horizon:
+        raise RunError(f"{path}: demonstrations of {repo.act_dim} actions per step and horizon "
+                       f"{repo.horizon}; {name} needs {space.shape[0]} and {horizon}")
+    if not len(repo):
+        raise RunError(f"{path}: the repository holds no demonstrations")
+    actions, _ = repo.padded_actions()
+    slack = ACTION_BOUND_TOLERANCE * np.abs(space.high).max()
+    if (actions < space.low - slack).any() or (actions > space.high + slack).any():
+        raise RunError(f"{path}: demonstrations leave {name}'s action box [{space.low.min()}, "
+                       f"{space.high.max()}]: they were recorded for another environment")
+
+
+# --------------------------------------------------------------------------- memory
+
+
+RECORD_FIELDS = 16
+"""Upper bound on the per-episode arrays a run keeps, (tasks, episodes) each (SPEC.md section 3)."""
+
+
+def estimated_memory(config: RunConfig, obs_dim: int, act_dim: int) -> dict[str, int]:
+    """Bytes a run will hold at most, by part: learner, replay buffer, per-episode records and
+    the repository if every episode added a demonstration (the worst case)."""
+    parts = {"per-episode records": config.tasks * config.episodes * RECORD_FIELDS * 8}
+    if config.method in LEARNING_METHODS:
+        sizes = network_sizes(obs_dim, act_dim, config.td3.hidden)
+        n = num_params(sizes["actor"], config.td3.layer_norm) + 2 * num_params(sizes["critic"], config.td3.layer_norm)
+        itemsize = 4 if config.td3.dtype == "float32" else 8
+        # online: params, grads, two Adam moments; targets: params; + a batch's activations
+        widest = config.batch_size * max(config.td3.hidden) * 2 * (len(config.td3.hidden) + 1) * 8
+        parts["networks"] = n * 5 * itemsize + widest * 3
+        # rows are written only as transitions arrive (np.zeros maps untouched pages lazily)
+        rows = min(config.buffer_size, config.tasks * config.episodes * HORIZON)
+        parts["replay buffer"] = rows * (2 * obs_dim + act_dim + 2) * 8
+    if config.method == "dgcrl":
+        parts["grown repository"] = config.tasks * config.episodes * HORIZON * act_dim * 8 * 2
+    return parts
+
+
+def physical_memory() -> int | None:
+    """Bytes of physical memory, or None where the system does not say."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def _check_memory(config: RunConfig, env) -> None:
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    parts = estimated_memory(config, obs_dim, act_dim)
+    total, available = sum(parts.values()), physical_memory()
+    if available is not None and total > MEMORY_SHARE * available:
+        detail = ", ".join(f"{name} {_gib(size)}" for name, size in parts.items())
+        raise RunError(f"this run would need about {_gib(total)} of memory ({detail}), more than "
+                       f"{MEMORY_SHARE:.0%} of this machine's {_gib(available)}; lower --tasks, "
+                       "--episodes or --hidden")
+
+
+def _gib(size: int) -> str:
+    return f"{size / 2**30:.1f} GiB" if size >= 2**27 else f"{math.ceil(size / 2**20)} MiB"

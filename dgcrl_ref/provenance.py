@@ -1,0 +1,53 @@
+"""Where and with what a result was produced: the machine and the versions of the libraries
+whose arithmetic it depends on (recorded in every run's summary.json and every demonstration
+set's repository.json, so that a bit-for-bit comparison knows what it compares under)."""
+from __future__ import annotations
+
+import os
+import platform
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
+
+NUMERIC_PACKAGES = ("numpy", "gymnasium", "mujoco", "torch")
+"""The packages whose versions can change simulated trajectories or learned weights."""
+
+
+def versions() -> dict[str, str | None]:
+    """Python, dgcrl-ref and :data:`NUMERIC_PACKAGES` versions (None: not installed)."""
+    found: dict[str, str | None] = {"python": platform.python_version()}
+    for name in ("dgcrl-ref", *NUMERIC_PACKAGES):
+        try:
+            found[name] = version(name)
+        except PackageNotFoundError:
+            found[name] = None
+    return found
+
+
+def differing_versions(recorded: dict, packages=NUMERIC_PACKAGES) -> dict[str, tuple]:
+    """``{package: (recorded, installed)}`` for every package of ``packages`` that ``recorded``
+    names and whose installed version differs (a local label such as ``+cpu`` is ignored)."""
+    installed = versions()
+    differ = {}
+    for name in packages:
+        if name in recorded and _public(recorded[name]) != _public(installed.get(name)):
+            differ[name] = (recorded[name], installed.get(name))
+    return differ
+
+
+def _public(text: str | None) -> str | None:
+    return None if text is None else text.split("+")[0]
+
+
+def machine_info() -> dict:
+    """Where a run ran: CPU model and count, platform, Python and NumPy versions."""
+    return {"cpu": _cpu_model(), "cpus": os.cpu_count(), "platform": platform.platform(),
+            "python": platform.python_version(), "numpy": versions()["numpy"]}
+
+
+def _cpu_model() -> str:
+    cpuinfo = Path("/proc/cpuinfo")  # Linux; elsewhere platform.processor() is the best guess
+    if cpuinfo.is_file():
+        for line in cpuinfo.read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    return platform.processor()
