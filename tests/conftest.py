@@ -1,6 +1,5 @@
-"""Shared test settings: Hypothesis profiles and the path to the project's shared fixtures."""
+"""Test settings: Hypothesis profiles and the session's small demonstration repositories."""
 import os
-from pathlib import Path
 
 import pytest
 from hypothesis import HealthCheck, settings
@@ -12,10 +11,6 @@ settings.register_profile(
     "ci", deadline=None, max_examples=60, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
 )
 settings.load_profile("ci" if os.environ.get("CI") else "default")
-
-#: ../shared/fixtures, next to the repository root (read-only in CI).
-SHARED_FIXTURES = Path(__file__).resolve().parents[1].parent / "shared" / "fixtures"
-
 
 @pytest.fixture(scope="session")
 def demos(tmp_path_factory):

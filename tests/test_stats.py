@@ -10,7 +10,8 @@ from hypothesis.extra.numpy import arrays
 
 from dgcrl_ref import stats
 
-GOLDEN = Path(__file__).resolve().parents[1].parent / "shared" / "fixtures" / "rliable_golden.json"
+#: Intervals computed by rliable 1.2.0 (arch 7.2.0, numpy 2.4.6); see the file's ``_note``.
+GOLDEN = Path(__file__).resolve().parent / "fixtures" / "rliable_golden.json"
 FOUR = {"iqm": stats.iqm, "mean": stats.mean, "median": stats.median, "optimality_gap": stats.optimality_gap}
 
 score_matrices = st.tuples(st.integers(1, 6), st.integers(1, 5)).flatmap(
@@ -19,8 +20,6 @@ score_matrices = st.tuples(st.integers(1, 6), st.integers(1, 5)).flatmap(
 
 
 def golden_cases():
-    if not GOLDEN.is_file():
-        return [pytest.param(None, marks=pytest.mark.skip(reason=f"golden fixture absent: {GOLDEN}"))]
     return [pytest.param(case, id=case["name"]) for case in json.loads(GOLDEN.read_text())["cases"]]
 
 
