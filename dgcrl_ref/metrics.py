@@ -1,4 +1,4 @@
-"""Continual-RL metrics of the DGCRL paper (section 5 of the method page): AP, F, FT, Avg. Return.
+"""Continual-RL metrics of the DGCRL paper (Yang et al., section 5): AP, F, FT, Avg. Return.
 
 Notation (paper): N tasks, each with a window of Delta = E episodes; p_i(t) is the return on
 task i at time t. Arrays used here:
@@ -14,23 +14,15 @@ divided by the window length E - 1 (the span of the E points, in episodes). A co
 therefore has area exactly c + C. For E = 1 the window is a single point and its area is defined
 as that point's value plus C (the limit of the normalised integral).
 
-All functions use NumPy only and reject empty, mismatched or non-finite input with ValueError.
+All functions use NumPy only and reject empty, mismatched or non-finite input with ValueError
+(:func:`dgcrl_ref.arrays.finite_array`). Outputs may be non-finite where the paper's ratio is:
+FT_i is NaN when undefined (0/0) and -inf when its denominator alone is 0.
 """
 from __future__ import annotations
 
 import numpy as np
 
-
-def _finite_array(x, name: str, ndim: int) -> np.ndarray:
-    """``x`` as a float64 array with ``ndim`` dimensions, non-empty and finite, else ValueError."""
-    arr = np.asarray(x, dtype=np.float64)
-    if arr.ndim != ndim:
-        raise ValueError(f"{name} must be {ndim}-D, got shape {arr.shape}")
-    if arr.size == 0:
-        raise ValueError(f"{name} is empty (shape {arr.shape})")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or inf")
-    return arr
+from dgcrl_ref.arrays import finite_array
 
 
 def _same_shape(a: np.ndarray, b: np.ndarray, names: str) -> None:
@@ -43,13 +35,38 @@ def average_performance(p_final) -> float:
 
     ``p_final``: shape (N,), p_i(T) for every task after the whole sequence.
     """
-    return float(np.mean(_finite_array(p_final, "p_final", 1)))
+    return float(np.mean(finite_array(p_final, "p_final", 1)))
+
+
+#: Readings of p_i(i Delta) in the forgetting: the evaluation right after task i (the paper's
+#: definition, section 5), or the last point of task i's learning curve (the authors' released
+#: code, data_process.py).
+FORGETTING_READINGS = ("evaluation", "last-episode")
+
+
+def end_of_task_performance(p_end_of_task, curves, reading: str = "evaluation") -> np.ndarray:
+    """p_i(i Delta), shape (N,), under ``reading`` (:data:`FORGETTING_READINGS`).
+
+    ``"evaluation"``: ``p_end_of_task[i]``, the agent (with its repository) evaluated right after
+    task i. ``"last-episode"``: ``curves[i, -1]``, the last point of task i's learning curve.
+    """
+    end = finite_array(p_end_of_task, "p_end_of_task", 1)
+    last = finite_array(curves, "curves", 2)[:, -1]
+    _same_shape(end, last, "p_end_of_task and the curves' last column")
+    if reading == "evaluation":
+        return end
+    if reading == "last-episode":
+        return last
+    raise ValueError(f"reading must be one of {FORGETTING_READINGS}, got {reading!r}")
 
 
 def forgetting_per_task(p_end_of_task, p_final) -> np.ndarray:
-    """Per-task forgetting F_i = p_i(i Delta) - p_i(T), shape (N,); negative means improvement."""
-    end = _finite_array(p_end_of_task, "p_end_of_task", 1)
-    final = _finite_array(p_final, "p_final", 1)
+    """Per-task forgetting F_i = p_i(i Delta) - p_i(T), shape (N,); negative means improvement.
+
+    ``p_end_of_task``: p_i(i Delta) under either reading (:func:`end_of_task_performance`).
+    """
+    end = finite_array(p_end_of_task, "p_end_of_task", 1)
+    final = finite_array(p_final, "p_final", 1)
     _same_shape(end, final, "p_end_of_task and p_final")
     return end - final
 
@@ -64,7 +81,7 @@ def forgetting(p_end_of_task, p_final) -> float:
 
 def average_return_curve(curves) -> np.ndarray:
     """Avg. Return curve r_j = 1/N sum_i r_{i,j}, shape (E,): episode j's return averaged over tasks."""
-    return np.mean(_finite_array(curves, "curves", 2), axis=0)
+    return np.mean(finite_array(curves, "curves", 2), axis=0)
 
 
 def _normalised_trapezoid(curves: np.ndarray) -> np.ndarray:
@@ -83,7 +100,7 @@ def area_under_curve(curves, C: float = 0.0) -> np.ndarray:
     constant curve c has area c + C (E = 1: the single value plus C). ``C`` is any finite constant;
     this function does not require the areas to be non-negative.
     """
-    arr = _finite_array(curves, "curves", 2)
+    arr = finite_array(curves, "curves", 2)
     if not np.isfinite(C):
         raise ValueError(f"C must be finite, got {C}")
     return _normalised_trapezoid(arr) + C
@@ -101,8 +118,9 @@ def auc_offset(*curve_sets) -> float:
     return max(0.0, -lowest)
 
 
-#: How max(A, AUC^b) is read: the largest area of any curve (default, method page section 5), or the
-#: area of a constant curve at the largest single return of any curve (the authors' data_process.py).
+#: How max(A, AUC^b) is read (paper, section 5): the largest area of any curve passed in, or the
+#: area of a constant curve at the largest single return of any of them (the authors' released
+#: code, data_process.py). Which curves are passed in is the caller's choice (``compared=``).
 CEILINGS = ("largest-area", "peak-return")
 
 
@@ -113,6 +131,19 @@ def _ceiling(curve_sets: list[np.ndarray], offset: float, ceiling: str) -> float
     if ceiling == "peak-return":
         return max(float(c.max()) for c in curve_sets) + offset
     raise ValueError(f"ceiling must be one of {CEILINGS}, got {ceiling!r}")
+
+
+def _ratio(numerator: np.ndarray, denominator: np.ndarray) -> np.ndarray:
+    """numerator / denominator where the denominator is positive; NaN for 0/0, -inf for x/0, x < 0.
+
+    The ceiling bounds every area, so a denominator <= 0 (0 up to rounding) comes with a
+    numerator <= 0: the reference of that task is at the ceiling.
+    """
+    result = np.full_like(numerator, np.nan)
+    positive = denominator > 0
+    result[positive] = numerator[positive] / denominator[positive]
+    result[~positive & (numerator < 0)] = -np.inf
+    return result
 
 
 def forward_transfer_per_task(
@@ -134,31 +165,40 @@ def forward_transfer_per_task(
     C cancels in both the numerator and the denominator, so FT_i does not depend on it; C only
     keeps the areas non-negative as the paper defines them.
 
-    Zero denominator (task i's reference reaches the ceiling): FT_i = 0 when the numerator is
-    0 as well (the candidate matches it), and -inf otherwise (the numerator is then negative and
-    the ratio has no finite value). With "largest-area" this happens on the task whose reference
-    has the largest area whenever no candidate area exceeds it.
+    Zero denominator (task i's reference reaches the ceiling): FT_i is undefined (NaN) when the
+    numerator is 0 as well (0/0: the candidate reaches the ceiling too), and -inf otherwise (the
+    numerator is then negative, the ratio's limit is -inf). With "largest-area" this happens on
+    the task whose reference has the largest area whenever no other area exceeds it.
     """
-    cand = _finite_array(curves, "curves", 2)
-    ref = _finite_array(reference_curves, "reference_curves", 2)
+    cand = finite_array(curves, "curves", 2)
+    ref = finite_array(reference_curves, "reference_curves", 2)
     _same_shape(cand, ref, "curves and reference_curves")
     offset = auc_offset(cand, ref) if C is None else float(C)
     areas, ref_areas = area_under_curve(cand, offset), area_under_curve(ref, offset)
     if min(areas.min(), ref_areas.min()) < 0:
         smallest = auc_offset(cand, ref)
         raise ValueError(f"C={offset} leaves a negative area; use C >= {smallest} (or C=None)")
-    others = [_finite_array(c, "compared curves", 2) for c in compared]
+    others = [finite_array(c, "compared curves", 2) for c in compared]
     best = _ceiling([cand, ref, *others], offset, ceiling)
-    numerator, denominator = areas - ref_areas, best - ref_areas
-    result = np.zeros_like(numerator)
-    nonzero = denominator > 0
-    result[nonzero] = numerator[nonzero] / denominator[nonzero]
-    result[~nonzero & (numerator < 0)] = -np.inf
-    return result
+    return _ratio(areas - ref_areas, best - ref_areas)
+
+
+def mean_over_defined(values) -> float:
+    """Mean of the entries that are not NaN (undefined FT_i); NaN when none is defined.
+
+    -inf entries are defined and make the mean -inf.
+    """
+    arr = np.asarray(values, dtype=np.float64)
+    defined = arr[~np.isnan(arr)]
+    return float(np.mean(defined)) if defined.size else float("nan")
 
 
 def forward_transfer(
-    curves, reference_curves, C: float | None = None, ceiling: str = "largest-area"
+    curves, reference_curves, C: float | None = None, ceiling: str = "largest-area", compared=()
 ) -> float:
-    """Forward transfer FT = 1/N sum_i FT_i (see :func:`forward_transfer_per_task`)."""
-    return float(np.mean(forward_transfer_per_task(curves, reference_curves, C, ceiling)))
+    """Forward transfer FT = mean of FT_i over the tasks where it is defined (not 0/0).
+
+    See :func:`forward_transfer_per_task`; NaN when no task's FT_i is defined.
+    """
+    per_task = forward_transfer_per_task(curves, reference_curves, C, ceiling, compared)
+    return mean_over_defined(per_task)

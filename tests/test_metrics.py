@@ -1,4 +1,4 @@
-"""Metrics of section 5 of the method page: hand-computed cases, validation and properties."""
+"""Metrics of the paper's section 5: hand-computed cases, validation and properties."""
 import numpy as np
 import pytest
 from hypothesis import given
@@ -20,6 +20,18 @@ def curve_arrays(min_tasks=1, max_tasks=5, min_episodes=1, max_episodes=8):
 
 def test_average_performance_is_the_mean_of_final_returns():
     assert metrics.average_performance([-10.0, -20.0, 0.0, 6.0]) == pytest.approx(-6.0)
+
+
+def test_end_of_task_readings():
+    curves = np.array([[0.0, 1.0, 4.0], [2.0, 3.0, -1.0]])
+    evaluated = np.array([5.0, 6.0])
+    np.testing.assert_array_equal(metrics.end_of_task_performance(evaluated, curves), evaluated)
+    np.testing.assert_array_equal(
+        metrics.end_of_task_performance(evaluated, curves, "last-episode"), [4.0, -1.0])
+    with pytest.raises(ValueError, match="reading"):
+        metrics.end_of_task_performance(evaluated, curves, "first-episode")
+    with pytest.raises(ValueError, match="same shape"):
+        metrics.end_of_task_performance(evaluated[:1], curves, "last-episode")
 
 
 def test_forgetting_hand_computed_and_negative():
@@ -86,10 +98,31 @@ def test_forward_transfer_negative_when_worse_than_reference():
     np.testing.assert_allclose(metrics.forward_transfer_per_task(cand, ref), [-1.0 / 3.0, -np.inf])
 
 
-def test_zero_over_zero_is_zero():
+def test_zero_over_zero_is_undefined():
+    # Areas: candidate [2, 5], reference [1, 5]; max 5. Task 2: (5 - 5) / (5 - 5) = 0/0.
     cand = np.array([[2.0, 2.0], [5.0, 5.0]])
     ref = np.array([[1.0, 1.0], [5.0, 5.0]])
-    np.testing.assert_allclose(metrics.forward_transfer_per_task(cand, ref), [0.25, 0.0])
+    np.testing.assert_allclose(metrics.forward_transfer_per_task(cand, ref), [0.25, np.nan])
+    # The run's FT is the mean over the defined tasks: task 1 alone.
+    assert metrics.forward_transfer(cand, ref) == pytest.approx(0.25)
+
+
+def test_forward_transfer_of_no_defined_task_is_nan():
+    curves = np.array([[3.0, 3.0]])
+    assert np.isnan(metrics.forward_transfer(curves, curves))
+
+
+def test_minus_infinity_is_kept_in_the_run_mean():
+    cand, ref = np.array([[0.0, 0.0], [2.0, 2.0]]), np.array([[1.0, 1.0], [4.0, 4.0]])
+    assert metrics.forward_transfer(cand, ref) == -np.inf
+
+
+def test_compared_curves_raise_the_ceiling():
+    # Alone: areas candidate 2, reference 1, ceiling 2 -> FT 1. A compared curve of area 5
+    # raises the ceiling: (2 - 1) / (5 - 1) = 0.25.
+    cand, ref, other = np.full((1, 3), 2.0), np.full((1, 3), 1.0), np.full((1, 3), 5.0)
+    assert metrics.forward_transfer(cand, ref) == pytest.approx(1.0)
+    assert metrics.forward_transfer(cand, ref, compared=[other]) == pytest.approx(0.25)
 
 
 def test_forward_transfer_does_not_depend_on_C():
@@ -138,8 +171,12 @@ def test_explicit_C_leaving_a_negative_area_is_refused():
 
 
 @given(curve_arrays())
-def test_forward_transfer_of_a_curve_against_itself_is_zero(curves):
-    np.testing.assert_array_equal(metrics.forward_transfer_per_task(curves, curves), 0.0)
+def test_forward_transfer_of_a_curve_against_itself(curves):
+    # Numerator 0 everywhere: FT_i = 0, except 0/0 (undefined) where the area is the largest.
+    ft = metrics.forward_transfer_per_task(curves, curves)
+    areas = metrics.area_under_curve(curves)
+    np.testing.assert_array_equal(np.isnan(ft), areas >= areas.max())
+    np.testing.assert_array_equal(ft[~np.isnan(ft)], 0.0)
 
 
 # ----------------------------------------------------------------- curves and validation
