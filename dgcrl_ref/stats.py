@@ -11,6 +11,9 @@ Aggregate metrics (rliable 1.2.0, ``rliable/metrics.py``):
 * median: median over tasks of the per-task mean over runs (rliable's ``aggregate_median``;
   *not* the median of the pooled scores).
 * optimality gap: gamma - mean(min(scores, gamma)), pooled.
+* probability of improvement P(X > Y) of two score matrices with the same tasks (rliable's
+  ``probability_of_improvement``): per task the Mann-Whitney U statistic of X against Y divided
+  by R_x R_y, then the mean over tasks.
 
 Stratified bootstrap (Agarwal et al. 2021, section 4): each replicate draws indices idx of the
 scores' shape, uniformly from 0..runs-1 with replacement, and resamples
@@ -25,6 +28,10 @@ interval of the replicate values (np.percentile, linear interpolation, at 100 al
 with ``seed``: rliable ignores its ``random_state`` and draws
 ``choice(runs, scores.shape, replace=True)`` from that global RNG once per replicate, in order; here a private
 ``np.random.RandomState(seed)`` gives the same stream without touching global state.
+
+Pairs (the probability of improvement): each replicate resamples X and then Y, each stratified
+as above and independently of the other (rliable's ``StratifiedIndependentBootstrap``, used by
+``get_interval_estimates`` when a method's entry is a list of score matrices).
 """
 from __future__ import annotations
 
@@ -33,6 +40,8 @@ from dataclasses import dataclass
 from typing import Union
 
 import numpy as np
+
+from dgcrl_ref.arrays import finite_array
 
 MetricFn = Callable[[np.ndarray], Union[float, np.ndarray]]
 
@@ -46,19 +55,6 @@ class Interval:
     upper: Union[float, np.ndarray]
 
 
-def _scores(x, name: str = "scores", *, min_ndim: int = 2, max_ndim: int | None = 2) -> np.ndarray:
-    """``x`` as a finite, non-empty float64 array of min_ndim..max_ndim dimensions, else ValueError."""
-    arr = np.asarray(x, dtype=np.float64)
-    if arr.ndim < min_ndim or (max_ndim is not None and arr.ndim > max_ndim):
-        wanted = f"{min_ndim}-D" if max_ndim == min_ndim else f"at least {min_ndim}-D"
-        raise ValueError(f"{name} must be {wanted} (runs, tasks, ...), got shape {arr.shape}")
-    if arr.size == 0:
-        raise ValueError(f"{name} is empty (shape {arr.shape})")
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} contains NaN or inf")
-    return arr
-
-
 def iqm(scores, axis: int | None = None):
     """Interquartile mean: the 25% trimmed mean (Agarwal et al. 2021; rliable ``aggregate_iqm``).
 
@@ -66,7 +62,7 @@ def iqm(scores, axis: int | None = None):
     ``axis=None`` pools every entry of the (runs, tasks) matrix (rliable); ``axis=0`` gives one
     IQM per column. The same partition as scipy.stats.trim_mean keeps results bit-identical.
     """
-    arr = _scores(scores)
+    arr = finite_array(scores, "scores", 2)
     values = arr.ravel() if axis is None else np.moveaxis(arr, axis, 0)
     n = values.shape[0]
     cut = n // 4
@@ -76,17 +72,17 @@ def iqm(scores, axis: int | None = None):
 
 def mean(scores) -> float:
     """Mean of the per-task means: 1/M sum_m (1/R sum_n x_{n,m})  (rliable ``aggregate_mean``)."""
-    return float(np.mean(np.mean(_scores(scores), axis=0), axis=0))
+    return float(np.mean(np.mean(finite_array(scores, "scores", 2), axis=0), axis=0))
 
 
 def median(scores) -> float:
     """Median over tasks of the per-task means over runs (rliable ``aggregate_median``)."""
-    return float(np.median(np.mean(_scores(scores), axis=0), axis=0))
+    return float(np.median(np.mean(finite_array(scores, "scores", 2), axis=0), axis=0))
 
 
 def optimality_gap(scores, gamma: float = 1.0) -> float:
     """Optimality gap = gamma - mean(min(x, gamma)) over all entries (rliable, gamma = 1 default)."""
-    return float(gamma - np.mean(np.minimum(_scores(scores), gamma)))
+    return float(gamma - np.mean(np.minimum(finite_array(scores, "scores", 2), gamma)))
 
 
 #: The four aggregate metrics of Agarwal et al. (2021), by name.
@@ -113,25 +109,26 @@ def _check_settings(metric_fns: Mapping[str, MetricFn], reps: int, confidence: f
 
 
 def _percentile_interval(
-    scores: np.ndarray,
+    samples: tuple[np.ndarray, ...],
     metric_fns: Mapping[str, MetricFn],
     reps: int,
     confidence: float,
-    draw_indices: Callable[[], np.ndarray],
+    draw_runs: Callable[[tuple[int, ...]], np.ndarray],
 ) -> dict[str, Interval]:
-    """Stratified bootstrap with run indices from ``draw_indices()``; percentile interval."""
-    strata = np.ogrid[tuple(slice(size) for size in scores.shape[1:])]
+    """Stratified bootstrap of each array of ``samples``, independently and in order, with run
+    indices ``draw_runs(shape)`` of that array's shape; ``fn(*resamples)``; percentile interval."""
+    strata = [np.ogrid[tuple(slice(size) for size in arr.shape[1:])] for arr in samples]
     replicates = {name: [] for name in metric_fns}
     for _ in range(reps):
-        resample = scores[(draw_indices(), *strata)]
+        resamples = [arr[(draw_runs(arr.shape), *grid)] for arr, grid in zip(samples, strata)]
         for name, fn in metric_fns.items():
-            replicates[name].append(fn(resample))
+            replicates[name].append(fn(*resamples))
     alpha = (1.0 - confidence) / 2.0
     percentiles = [100.0 * alpha, 100.0 * (1.0 - alpha)]
     result = {}
     for name, fn in metric_fns.items():
         lower, upper = np.percentile(np.asarray(replicates[name], dtype=np.float64), percentiles, axis=0)
-        point = fn(scores)
+        point = fn(*samples)
         result[name] = Interval(point, _like(point, lower), _like(point, upper))
     return result
 
@@ -139,6 +136,19 @@ def _percentile_interval(
 def _like(point, bound: np.ndarray):
     """``bound`` as a float when the point estimate is a scalar, else as an array."""
     return float(bound) if np.ndim(point) == 0 else bound
+
+
+def _generator_draws(rng: np.random.Generator) -> Callable[[tuple[int, ...]], np.ndarray]:
+    """Run indices ``rng.integers(0, runs, size=shape)`` for an array of ``shape``."""
+    if not isinstance(rng, np.random.Generator):
+        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
+    return lambda shape: rng.integers(0, shape[0], size=shape)
+
+
+def _rliable_draws(seed: int) -> Callable[[tuple[int, ...]], np.ndarray]:
+    """rliable's stream: ``choice(runs, shape, replace=True)`` from a private RandomState(seed)."""
+    state = np.random.RandomState(seed)
+    return lambda shape: state.choice(shape[0], shape, replace=True)
 
 
 def stratified_bootstrap_ci(
@@ -157,14 +167,9 @@ def stratified_bootstrap_ci(
     share the replicates. Bounds: np.percentile (linear) at 100 alpha and 100 (1 - alpha),
     alpha = (1 - confidence) / 2. Defaults: 2000 reps, 95% (Agarwal et al. 2021 report 95% CIs).
     """
-    arr = _scores(scores, max_ndim=None)
+    arr = finite_array(scores, "scores", 2, at_least=True)
     _check_settings(metric_fns, reps, confidence)
-    if not isinstance(rng, np.random.Generator):
-        raise TypeError(f"rng must be a numpy.random.Generator, got {type(rng).__name__}")
-    runs, shape = arr.shape[0], arr.shape
-    return _percentile_interval(
-        arr, metric_fns, reps, confidence, lambda: rng.integers(0, runs, size=shape)
-    )
+    return _percentile_interval((arr,), metric_fns, reps, confidence, _generator_draws(rng))
 
 
 def rliable_interval_estimates(
@@ -185,10 +190,62 @@ def rliable_interval_estimates(
     (rliable with one ``func`` returning all of them) for the streams to line up. rliable's
     default is reps = 50000.
     """
-    arr = _scores(scores, max_ndim=None)
+    arr = finite_array(scores, "scores", 2, at_least=True)
     _check_settings(metric_fns, reps, confidence)
-    state = np.random.RandomState(seed)
-    runs, shape = arr.shape[0], arr.shape
-    return _percentile_interval(
-        arr, metric_fns, reps, confidence, lambda: state.choice(runs, shape, replace=True)
-    )
+    return _percentile_interval((arr,), metric_fns, reps, confidence, _rliable_draws(seed))
+
+
+# --------------------------------------------------------------------------- improvement
+
+
+def _pair(scores_x, scores_y) -> tuple[np.ndarray, np.ndarray]:
+    """Two (runs, tasks) matrices with the same tasks (their run counts may differ)."""
+    x, y = finite_array(scores_x, "scores_x", 2), finite_array(scores_y, "scores_y", 2)
+    if x.shape[1] != y.shape[1]:
+        raise ValueError(f"scores_x and scores_y must have the same tasks (columns), "
+                         f"got shapes {x.shape} and {y.shape}")
+    return x, y
+
+
+def _improvement(x: np.ndarray, y: np.ndarray) -> float:
+    """Mean over tasks of (#{x > y} + #{x = y} / 2) / (R_x R_y), all run pairs of each task."""
+    above = np.sum(x[:, None, :] > y[None, :, :], axis=(0, 1))
+    ties = np.sum(x[:, None, :] == y[None, :, :], axis=(0, 1))
+    return float(np.mean((above + 0.5 * ties) / (x.shape[0] * y.shape[0])))
+
+
+def probability_of_improvement(scores_x, scores_y) -> float:
+    """P(X > Y) = 1/M sum_m 1/(R_x R_y) sum_{n,k} S(x_{n,m}, y_{k,m})  (Agarwal et al. 2021).
+
+    S(a, b) = 1 if a > b, 1/2 if a = b, 0 otherwise: per task m, the Mann-Whitney U statistic of
+    X's runs against Y's divided by R_x R_y, i.e. P(X_m > Y_m) + P(X_m = Y_m) / 2 for one run of
+    each drawn at random; then the mean over the M tasks (rliable 1.2.0
+    ``metrics.probability_of_improvement``). ``scores_x``: (R_x, M), ``scores_y``: (R_y, M).
+    """
+    return _improvement(*_pair(scores_x, scores_y))
+
+
+def probability_of_improvement_ci(
+    scores_x, scores_y, reps: int = 2000, confidence: float = 0.95, *, rng: np.random.Generator
+) -> Interval:
+    """:func:`probability_of_improvement` with a percentile stratified-bootstrap interval.
+
+    Each replicate resamples X's runs within each task (``rng.integers``), then Y's, independently
+    (rliable's ``StratifiedIndependentBootstrap``); bounds as :func:`stratified_bootstrap_ci`.
+    """
+    fns = {"p": _improvement}
+    _check_settings(fns, reps, confidence)
+    return _percentile_interval(_pair(scores_x, scores_y), fns, reps, confidence, _generator_draws(rng))["p"]
+
+
+def rliable_probability_of_improvement(
+    scores_x, scores_y, *, seed: int, reps: int = 50000, confidence: float = 0.95
+) -> Interval:
+    """rliable 1.2.0 parity for a pair: ``np.random.seed(seed); get_interval_estimates({k: [X, Y]},
+    probability_of_improvement, reps=reps)``, from a private RandomState (global RNG untouched).
+
+    Per replicate rliable draws ``choice(R_x, X.shape)`` and then ``choice(R_y, Y.shape)``.
+    """
+    fns = {"p": _improvement}
+    _check_settings(fns, reps, confidence)
+    return _percentile_interval(_pair(scores_x, scores_y), fns, reps, confidence, _rliable_draws(seed))["p"]

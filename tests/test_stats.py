@@ -166,3 +166,71 @@ def test_bad_settings_are_refused(kwargs, message):
 def test_a_generator_is_required():
     with pytest.raises(TypeError, match="Generator"):
         stats.stratified_bootstrap_ci(np.ones((3, 2)), FOUR, rng=np.random.RandomState(0))
+
+
+# ----------------------------------------------------------------- probability of improvement
+
+
+def test_probability_of_improvement_counted_by_hand():
+    # Task 1: X runs {1, 3}, Y runs {2, 0, 3}. Pairs won by X: (1, 0), (3, 2), (3, 0); tied:
+    # (3, 3) -> (3 + 0.5) / 6. Task 2: X {5, 5}, Y {5, 6, 4}: each X run ties 5, loses to 6,
+    # beats 4 -> (2 + 2 * 0.5) / 6. Mean over tasks: (3.5 + 3) / 12 = 13/24.
+    x = np.array([[1.0, 5.0], [3.0, 5.0]])
+    y = np.array([[2.0, 5.0], [0.0, 6.0], [3.0, 4.0]])
+    assert stats.probability_of_improvement(x, y) == pytest.approx(13 / 24, abs=1e-15)
+    assert stats.probability_of_improvement(y, x) == pytest.approx(11 / 24, abs=1e-15)
+
+
+def test_probability_of_improvement_extremes():
+    low = np.array([[0.0, 1.0], [0.5, 1.5]])
+    assert stats.probability_of_improvement(low + 10.0, low) == 1.0
+    assert stats.probability_of_improvement(low, low + 10.0) == 0.0
+    assert stats.probability_of_improvement(low, low) == 0.5
+
+
+@given(score_matrices, st.integers(1, 6), st.integers(0, 2**32 - 1))
+def test_improvement_of_x_and_of_y_add_up_to_one(x, runs_y, seed):
+    y = np.random.default_rng(seed).integers(-3, 3, size=(runs_y, x.shape[1])).astype(float)
+    total = stats.probability_of_improvement(x, y) + stats.probability_of_improvement(y, x)
+    assert total == pytest.approx(1.0, abs=1e-12)
+
+
+def test_probability_of_improvement_interval_is_reproducible_and_in_range():
+    rng = np.random.default_rng(4)
+    x, y = rng.normal(size=(5, 3)), rng.normal(size=(4, 3)) + 0.5
+    a = stats.probability_of_improvement_ci(x, y, reps=300, rng=np.random.default_rng(9))
+    b = stats.probability_of_improvement_ci(x, y, reps=300, rng=np.random.default_rng(9))
+    assert a == b
+    assert a.point == stats.probability_of_improvement(x, y)
+    assert 0.0 <= a.lower <= a.upper <= 1.0 and a.lower < a.upper
+
+
+def test_probability_of_improvement_refuses_different_tasks():
+    with pytest.raises(ValueError, match="same tasks"):
+        stats.probability_of_improvement(np.ones((2, 3)), np.ones((2, 4)))
+    with pytest.raises(TypeError, match="Generator"):
+        stats.probability_of_improvement_ci(np.ones((2, 3)), np.ones((2, 3)), rng=None)
+
+
+def test_probability_of_improvement_against_rliable():
+    library = pytest.importorskip("rliable.library", reason="rliable not installed")
+    metrics = pytest.importorskip("rliable.metrics")
+    rng = np.random.default_rng(12)
+    x = rng.normal(size=(5, 4))
+    y = np.round(rng.normal(size=(3, 4)) + 0.2, 1)
+    x[0, 1] = y[2, 1]  # a tie across the methods
+    assert stats.probability_of_improvement(x, y) == pytest.approx(
+        metrics.probability_of_improvement(x, y), rel=0, abs=1e-12)
+
+    np.random.seed(5)  # rliable draws from the global RNG; this test exists to compare with it
+    point, intervals = library.get_interval_estimates(
+        {"x>y": [x, y]}, metrics.probability_of_improvement, reps=300)
+    ours = stats.rliable_probability_of_improvement(x, y, seed=5, reps=300)
+    assert ours.point == pytest.approx(point["x>y"], rel=0, abs=1e-12)
+    np.testing.assert_allclose([ours.lower, ours.upper], np.ravel(intervals["x>y"]), rtol=0, atol=1e-12)
+
+
+def test_pair_parity_mode_leaves_the_global_rng_alone():
+    before = np.random.get_state()[1].copy()
+    stats.rliable_probability_of_improvement(np.ones((3, 2)), np.zeros((2, 2)), seed=1, reps=10)
+    np.testing.assert_array_equal(np.random.get_state()[1], before)
