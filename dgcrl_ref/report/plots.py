@@ -1,0 +1,77 @@
+"""Return plots: IQM over seeds with a stratified bootstrap band, one column per env."""
+from __future__ import annotations
+
+from io import BytesIO
+from pathlib import Path
+
+import numpy as np
+
+from dgcrl_ref import metrics, stats
+from dgcrl_ref.io import save_bytes
+from dgcrl_ref.report.runs import REFERENCE, Run, groups
+
+#: Longer curves are averaged over bins of consecutive episodes before the bootstrap (plots only).
+MAX_PLOT_POINTS = 1000
+
+
+def _iqm_band(curves: np.ndarray, reps: int, seed: int) -> stats.Interval:
+    """Per-point IQM over seeds of (seeds, points) curves, seeds resampled within each point."""
+    return stats.stratified_bootstrap_ci(
+        curves, {"iqm": lambda x: stats.iqm(x, axis=0)}, reps=reps, rng=np.random.default_rng(seed)
+    )["iqm"]
+
+
+def _binned(curves: np.ndarray, max_points: int) -> tuple[np.ndarray, np.ndarray]:
+    """Episode numbers (1-based bin centres) and curves averaged over runs of consecutive
+    episodes, with the fewest equal bins (the last may be shorter) that give <= max_points."""
+    episodes = curves.shape[1]
+    width = -(-episodes // max_points)
+    starts = np.arange(0, episodes, width)
+    counts = np.diff(np.append(starts, episodes))
+    return starts + (counts + 1) / 2, np.add.reduceat(curves, starts, axis=1) / counts
+
+
+def _plot_panel(ax, series: dict[str, np.ndarray], colors: dict[str, str], reps: int, seed: int) -> None:
+    for method, curves in series.items():
+        x, binned = _binned(curves, MAX_PLOT_POINTS)
+        band = _iqm_band(binned, reps, seed)
+        ax.plot(x, band.point, label=method, color=colors[method], linewidth=1.2)
+        ax.fill_between(x, band.lower, band.upper, color=colors[method], alpha=0.25, linewidth=0)
+
+
+def plot_returns(runs: list[Run], base: Path, *, reps: int = 2000, seed: int = 0) -> list[Path]:
+    """PNG and PDF of returns per env (columns), IQM over seeds with a 95% bootstrap band.
+
+    Top row: Avg. Return r_j = 1/N sum_i r_{i,j} (:func:`metrics.average_return_curve`) against
+    the episode index j within a task. Bottom row: the return of each episode against the global
+    episode index across the task sequence (task i's episodes at (i-1) E + 1 .. i E); a curve
+    longer than MAX_PLOT_POINTS is first averaged over bins of consecutive episodes.
+    Returns the written paths; raises ImportError when matplotlib is missing.
+    """
+    from matplotlib.figure import Figure
+
+    grouped = groups(runs)
+    envs = sorted({env for env, _ in grouped})
+    methods = sorted({method for _, method in grouped}, key=lambda m: (m == REFERENCE, m))
+    colors = {method: f"C{k % 10}" for k, method in enumerate(methods)}
+    fig = Figure(figsize=(5.0 * len(envs), 7.0), layout="constrained")
+    axes = fig.subplots(2, len(envs), squeeze=False)
+    for col, env in enumerate(envs):
+        mine = {m: g for (e, m), g in grouped.items() if e == env}
+        top = {m: np.stack([metrics.average_return_curve(r.curves) for r in g]) for m, g in mine.items()}
+        bottom = {m: np.stack([r.curves.ravel() for r in g]) for m, g in mine.items()}
+        _plot_panel(axes[0, col], top, colors, reps, seed)
+        _plot_panel(axes[1, col], bottom, colors, reps, seed)
+        axes[0, col].set(
+            title=env, xlabel="episode within task", ylabel="avg. return over tasks (IQM over seeds)"
+        )
+        axes[1, col].set(xlabel="global episode index", ylabel="return (IQM over seeds)")
+        axes[0, col].legend(fontsize="small")
+    written = []
+    for suffix in (".png", ".pdf"):
+        buffer = BytesIO()
+        fig.savefig(buffer, format=suffix[1:], dpi=150)
+        path = base.with_name(base.name + suffix)
+        save_bytes(path, buffer.getvalue())
+        written.append(path)
+    return written
