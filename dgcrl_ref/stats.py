@@ -241,8 +241,9 @@ def probability_of_improvement_ci(
 def rliable_probability_of_improvement(
     scores_x, scores_y, *, seed: int, reps: int = 50000, confidence: float = 0.95
 ) -> Interval:
-    """rliable 1.2.0 parity for a pair: ``np.random.seed(seed); get_interval_estimates({k: [X, Y]},
-    probability_of_improvement, reps=reps)``, from a private RandomState (global RNG untouched).
+    """rliable 1.2.0 parity for a pair: its ``get_interval_estimates({k: [X, Y]},
+    probability_of_improvement, reps=reps)`` after seeding NumPy's global legacy RNG with
+    ``seed``, reproduced from a private RandomState (the global RNG is untouched).
 
     Per replicate rliable draws ``choice(R_x, X.shape)`` and then ``choice(R_y, Y.shape)``.
     """

@@ -174,7 +174,7 @@ def test_explicit_C_leaving_a_negative_area_is_refused():
 def test_forward_transfer_of_a_curve_against_itself(curves):
     # Numerator 0 everywhere: FT_i = 0, except 0/0 (undefined) where the area is the largest.
     ft = metrics.forward_transfer_per_task(curves, curves)
-    areas = metrics.area_under_curve(curves)
+    areas = metrics.area_under_curve(curves, metrics.auc_offset(curves))  # as FT computes them
     np.testing.assert_array_equal(np.isnan(ft), areas >= areas.max())
     np.testing.assert_array_equal(ft[~np.isnan(ft)], 0.0)
 
