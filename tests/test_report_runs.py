@@ -1,4 +1,8 @@
 """The report on real run directories made by the runner during the test run."""
+import csv
+import io
+import math
+
 import pytest
 
 from dgcrl_ref import report, runner
@@ -33,3 +37,16 @@ def test_report_says_when_the_reference_is_missing(run_root, tmp_path, capsys):
     assert report.main([str(run_root / "dgcrl"), str(run_root / "naive"), "--format", "csv",
                         "--out", str(out), "--reps", "100"]) == 0
     assert "no reference run" in out.read_text()
+
+
+def test_every_option_works_on_real_runs(run_root, tmp_path):
+    out = tmp_path / "t.csv"
+    for options in (["--unit", "task", "--ft-ceiling", "own"],
+                    ["--ft-ceiling", "shared", "--forgetting", "last-episode"]):
+        assert report.main([str(run_root), "--format", "csv", "--out", str(out), "--reps", "20",
+                            "--plot-dir", str(tmp_path / "figs"), *options]) == 0
+        rows = list(csv.DictReader(io.StringIO(out.read_text())))
+        assert ("P(dgcrl > method)", "itr") in {(r["section"], r["method"]) for r in rows}
+        numbers = [r[f"{m}{part}"] for r in rows for m in ("ap", "ft", "forgetting")
+                   for part in ("", "_lower", "_upper")]
+        assert all(math.isfinite(float(v)) for v in numbers if v != "")

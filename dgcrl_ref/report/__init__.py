@@ -1,37 +1,36 @@
-"""``dgcrl_ref report``: tables (markdown, LaTeX, CSV) and return plots from finished runs.
+"""``python -m dgcrl_ref report``: tables (markdown, LaTeX, CSV) and return plots of finished runs.
 
-A run directory holds ``config.json`` (env, method, seed, ...), ``results.npz``
-(``learning_curves`` (tasks, episodes), ``p_end_of_task`` (tasks,), ``p_final`` (tasks,)) and
-``summary.json`` (not needed here). Every folder under the given paths with both ``config.json``
-and ``results.npz`` is a run; runs are grouped by (env, method).
+Every folder under the given paths holding ``config.json`` and ``results.npz`` is a run
+(:mod:`~dgcrl_ref.report.runs`); runs are grouped by (env, method). For each group the table
+shows AP, FT and forgetting (paper, section 5) as an IQM over seeds with a 95% stratified
+bootstrap interval (Agarwal et al. 2021), and a second table gives the probability of
+improvement P(dgcrl > method) for every other method of an env. SPEC section 4 states what is
+computed under each option; the modules, in the order the data flows:
 
-Aggregation (paper section 5: IQM over seeds with 95% stratified bootstrap CIs, Agarwal et al.
-2021). With the default ``--unit task`` each metric's score matrix has one row per seed and one
-column per task: p_i(T) for AP, F_i = p_i(i Delta) - p_i(T) for forgetting, FT_i for forward
-transfer; the cell shows the IQM of the pooled (seeds x tasks) entries and its percentile
-interval from resampling seeds within each task. ``--unit run`` uses the per-run scalars (AP, F,
-FT) instead, a (seeds, 1) matrix, so the cell is the IQM over seeds of the run averages.
+* :mod:`~dgcrl_ref.report.runs`: finding and checking run directories;
+* :mod:`~dgcrl_ref.report.transfer`: FT_i of each run under ``--ft-ceiling``;
+* :mod:`~dgcrl_ref.report.scores`: per-task values and score matrices under ``--unit``;
+* :mod:`~dgcrl_ref.report.cells`: IQM and probability-of-improvement estimates, n/a reasons;
+* :mod:`~dgcrl_ref.report.rows`, :mod:`~dgcrl_ref.report.improvement`: the two tables' rows;
+* :mod:`~dgcrl_ref.report.captions`, :mod:`~dgcrl_ref.report.tables`: the printed text;
+* :mod:`~dgcrl_ref.report.plots`: the return curves;
+* :mod:`~dgcrl_ref.report.settings`, :mod:`~dgcrl_ref.report.cli`: the options and the command.
 
-Forward transfer of a run needs the ``reference`` run (TD3 from scratch) of the same env and
-seed with curves of the same shape. C is chosen per (env, seed) as
-:func:`dgcrl_ref.metrics.auc_offset` over every method's curves of that seed, reference included
-(FT_i does not depend on C; see :func:`dgcrl_ref.metrics.forward_transfer_per_task`);
-``--ft-ceiling`` picks how max(A, AUC^b) is read (default: the largest area). Without
-a reference the cell says ``n/a (no reference run)``; if only some seeds have one, the cell is
-computed over those and says how many.
-
-Every cell uses a fresh ``numpy.random.default_rng(--seed)``, so a cell does not depend on
-which other runs are in the report. Best value per env and column is bold (forgetting: lowest).
+From Python: ``runs = load_runs([path])``, ``build_report(runs, Settings(unit="task"))``,
+``format_markdown(report)``; ``build_rows`` gives the IQM rows alone.
 """
+from dgcrl_ref.report.cells import IS_REFERENCE, NO_REFERENCE, SINGLE_SEED, Cell, Row
 from dgcrl_ref.report.cli import main
 from dgcrl_ref.report.plots import plot_returns
-from dgcrl_ref.report.rows import FT_UNDEFINED, IS_REFERENCE, NO_REFERENCE, Cell, Row, build_rows
+from dgcrl_ref.report.rows import Report, build_report, build_rows
 from dgcrl_ref.report.runs import REFERENCE, ReportError, Run, find_run_dirs, load_run, load_runs
+from dgcrl_ref.report.settings import Settings
 from dgcrl_ref.report.tables import FORMATTERS, format_csv, format_latex, format_markdown
 from dgcrl_ref.report.transfer import forward_transfer_by_run
 
 __all__ = [
-    "FORMATTERS", "FT_UNDEFINED", "IS_REFERENCE", "NO_REFERENCE", "REFERENCE", "Cell", "ReportError",
-    "Row", "Run", "build_rows", "find_run_dirs", "format_csv", "format_latex", "format_markdown",
-    "forward_transfer_by_run", "load_run", "load_runs", "main", "plot_returns",
+    "FORMATTERS", "IS_REFERENCE", "NO_REFERENCE", "REFERENCE", "SINGLE_SEED", "Cell", "Report",
+    "ReportError", "Row", "Run", "Settings", "build_report", "build_rows", "find_run_dirs",
+    "format_csv", "format_latex", "format_markdown", "forward_transfer_by_run", "load_run",
+    "load_runs", "main", "plot_returns",
 ]

@@ -1,36 +1,138 @@
-"""Command line of ``python -m dgcrl_ref report``: options, checks and the entry point."""
+"""Command line of ``python -m dgcrl_ref report``: options, input checks and the entry point.
+
+Every bad input (options, paths, run files, a bootstrap too large for memory) stops before any
+computation with one line ``python -m dgcrl_ref report: error: ...`` on stderr and exit code 2;
+Ctrl-C stops with one line and 130; a table or plot that cannot be written at the end: 1.
+"""
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 from pathlib import Path
 
-from dgcrl_ref import metrics
 from dgcrl_ref.io import save_bytes
-from dgcrl_ref.report.plots import plot_returns
-from dgcrl_ref.report.rows import build_rows
-from dgcrl_ref.report.runs import ReportError, Run, load_runs
+from dgcrl_ref.report.plots import MAX_PLOT_POINTS, plot_returns
+from dgcrl_ref.report.rows import build_report
+from dgcrl_ref.report.runs import ReportError, Run, groups, load_runs
+from dgcrl_ref.report.settings import FORGETTING_READINGS, FT_CEILINGS, UNITS, Settings
 from dgcrl_ref.report.tables import FORMATTERS
+
+PROG = "python -m dgcrl_ref report"
+#: A bootstrap whose estimated size exceeds this share of the physical memory is refused.
+MEMORY_SHARE = 0.5
+#: Exit code of Ctrl-C (128 + SIGINT), as a shell reports it.
+INTERRUPTED = 130
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the command's one-line error format (no usage block)."""
+
+    def error(self, message: str):
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        raise SystemExit(2)
+
+
+def _integer(text: str, smallest: int, wanted: str) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"must be {wanted}, got {text!r}") from None
+    if value < smallest:
+        raise argparse.ArgumentTypeError(f"must be {wanted}, got {text!r}")
+    return value
+
+
+def _reps(text: str) -> int:
+    return _integer(text, 1, "a positive integer")
+
+
+def _seed(text: str) -> int:
+    return _integer(text, 0, "a non-negative integer")
+
+
+def _choices_help(choices: dict[str, str], default: str) -> str:
+    return "; ".join(f"{name}{' (default)' if name == default else ''}: {text}"
+                     for name, text in choices.items())
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="dgcrl_ref report", description="Tables (markdown, LaTeX, CSV) and return plots from finished runs.")
-    parser.add_argument(
-        "run_dirs", nargs="+", metavar="RUN_DIR", help="run directories or folders containing them"
-    )
-    parser.add_argument("--format", choices=sorted(FORMATTERS), default="markdown")
-    parser.add_argument("--out", type=Path, help="table file (default: stdout); plots go beside it")
-    parser.add_argument(
-        "--plot-dir", type=Path, help="folder for returns.png/.pdf (default: beside --out)"
-    )
-    parser.add_argument("--reps", type=int, default=2000, help="bootstrap replicates (default 2000)")
-    parser.add_argument("--seed", type=int, default=0, help="bootstrap seed (default 0)")
-    parser.add_argument("--unit", choices=("task", "run"), default="task",
-                        help="score-matrix columns: per-task values (default) or per-run averages")
-    parser.add_argument("--ft-ceiling", choices=metrics.CEILINGS, default="largest-area",
-                        help="max(A, AUC^b) of FT: largest area (default) or peak return "
-                        "(authors' code)")
-    return parser
+    defaults = Settings()
+    p = _Parser(prog=PROG, description="Tables (markdown, LaTeX, CSV) and return plots from finished runs.")
+    p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories or folders containing them")
+    p.add_argument("--format", choices=sorted(FORMATTERS), default="markdown")
+    p.add_argument("--out", type=Path, help="table file (default: stdout); plots go beside it")
+    p.add_argument("--plot-dir", type=Path, help="folder for returns.png/.pdf (default: beside --out)")
+    p.add_argument("--reps", type=_reps, default=defaults.reps, help="bootstrap replicates (default 2000)")
+    p.add_argument("--seed", type=_seed, default=defaults.seed, help="bootstrap seed (default 0)")
+    p.add_argument("--unit", choices=list(UNITS), default=defaults.unit,
+                   help=_choices_help(UNITS, defaults.unit))
+    p.add_argument("--ft-ceiling", choices=list(FT_CEILINGS), default=defaults.ft_ceiling,
+                   help="max(A, AUC^b) of FT: " + _choices_help(FT_CEILINGS, defaults.ft_ceiling))
+    p.add_argument("--forgetting", choices=list(FORGETTING_READINGS), default=defaults.forgetting,
+                   help="p_i(i Delta) of F_i: " + _choices_help(FORGETTING_READINGS, defaults.forgetting))
+    return p
+
+
+# --------------------------------------------------------------------------- input checks
+
+
+def _check_output(path: Path | None, option: str, *, folder: bool) -> None:
+    """``path`` can be created or replaced: not of the wrong kind, below a writable folder."""
+    if path is None:
+        return
+    if path.is_dir() and not folder:
+        raise ReportError(f"{option} {path}: is a directory; give a file name")
+    if path.exists() and folder and not path.is_dir():
+        raise ReportError(f"{option} {path}: exists and is not a directory")
+    ancestor = path if folder and path.is_dir() else path.parent
+    while not ancestor.exists():
+        ancestor = ancestor.parent
+    if not ancestor.is_dir():
+        raise ReportError(f"{option} {path}: cannot be created, {ancestor} is a file")
+    if not os.access(ancestor, os.W_OK | os.X_OK):
+        raise ReportError(f"{option} {path}: cannot be written, no write permission in {ancestor}")
+
+
+def physical_memory() -> int | None:
+    """The machine's physical memory in bytes (os.sysconf), None where it is not available."""
+    try:
+        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def _bytes_text(count: float) -> str:
+    units = ("bytes", "KiB", "MiB", "GiB", "TiB", "PiB")
+    power = 0
+    while count >= 1024 and power < len(units) - 1:
+        count, power = count / 1024, power + 1
+    return f"{count:.3g} {units[power]}"
+
+
+def _check_memory(reps: int, scores: int) -> None:
+    """Refuse when reps x scores x 8 bytes (one float64 per resampled score and replicate)
+    exceeds MEMORY_SHARE of the physical memory."""
+    memory = physical_memory()
+    needed = reps * scores * 8
+    if memory is not None and needed > MEMORY_SHARE * memory:
+        raise ReportError(
+            f"--reps {reps}: the bootstrap would need about {_bytes_text(needed)} ({reps} replicates x "
+            f"{scores} scores x 8 bytes), more than half of this machine's {_bytes_text(memory)}")
+
+
+def _largest_scores(runs: list[Run], unit: str, plots: bool) -> int:
+    """The most scores one bootstrap resamples: a group's score matrix, or a plotted curve set."""
+    sizes = []
+    for group in groups(runs).values():
+        tasks = max(run.curves.shape[0] for run in group)
+        sizes.append(len(group) * (tasks if unit == "task" else 1))
+        if plots:
+            sizes.append(len(group) * min(max(run.curves.size for run in group), MAX_PLOT_POINTS))
+    return max(sizes)
+
+
+# --------------------------------------------------------------------------- output
 
 
 def _plot_base(args) -> Path | None:
@@ -41,40 +143,61 @@ def _plot_base(args) -> Path | None:
     return None
 
 
-def _write_plots(runs: list[Run], args) -> None:
-    base = _plot_base(args)
-    if base is None:
-        print("note: no --out or --plot-dir given, plots not written", file=sys.stderr)
-        return
+def _has_matplotlib() -> bool:
     try:
-        written = plot_returns(runs, base, reps=args.reps, seed=args.seed)
+        import matplotlib.figure  # noqa: F401  (optional dependency, extra "plot")
     except ImportError:
-        print("note: matplotlib is not installed, plots skipped", file=sys.stderr)
-        return
-    print("wrote " + ", ".join(map(str, written)), file=sys.stderr)
+        return False
+    return True
 
 
-def main(argv=None) -> int:
-    """Entry point of ``python -m dgcrl_ref report``; returns 0, or 2 on bad input."""
-    try:
-        args = _parser().parse_args(argv)
-    except SystemExit as exit_:
-        return int(exit_.code or 0)
-    if args.reps < 1:
-        print("error: --reps must be at least 1", file=sys.stderr)
-        return 2
-    try:
-        runs = load_runs(args.run_dirs)
-        rows = build_rows(
-            runs, unit=args.unit, reps=args.reps, seed=args.seed, ft_ceiling=args.ft_ceiling
-        )
-    except ReportError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    table = FORMATTERS[args.format](rows, args.unit, args.reps, args.seed)
+def _write(args, table: str, runs: list[Run], plots: bool) -> None:
+    """The table (stdout or --out), then the plots or a note saying why there are none."""
     if args.out is None:
         sys.stdout.write(table)
     else:
         save_bytes(args.out, table.encode())
-    _write_plots(runs, args)
+    if _plot_base(args) is None:
+        print("note: no --out or --plot-dir given, plots not written", file=sys.stderr)
+    elif not plots:
+        print("note: matplotlib is not installed, plots skipped (pip install 'dgcrl-ref[plot]')",
+              file=sys.stderr)
+    else:
+        written = plot_returns(runs, _plot_base(args), reps=args.reps, seed=args.seed)
+        print("wrote " + ", ".join(map(str, written)), file=sys.stderr)
+
+
+def _run(argv) -> int:
+    try:
+        args = _parser().parse_args(argv)
+    except SystemExit as exit_:
+        return exit_.code if isinstance(exit_.code, int) else 2
+    try:
+        settings = Settings(args.unit, args.reps, args.seed, args.ft_ceiling, args.forgetting)
+        _check_output(args.out, "--out", folder=False)
+        _check_output(args.plot_dir, "--plot-dir", folder=True)
+        _check_memory(args.reps, 1)
+        runs = load_runs(args.run_dirs)
+        plots = _plot_base(args) is not None and _has_matplotlib()
+        _check_memory(args.reps, _largest_scores(runs, args.unit, plots))
+        report = build_report(runs, settings)
+    except ReportError as err:
+        print(f"{PROG}: error: {err}", file=sys.stderr)
+        return 2
+    table = FORMATTERS[args.format](report)
+    try:
+        _write(args, table, runs, plots)
+    except OSError as err:
+        print(f"{PROG}: error: cannot write {err.filename or 'the output'}: {err.strerror or err}",
+              file=sys.stderr)
+        return 1
     return 0
+
+
+def main(argv=None) -> int:
+    """Entry point of ``python -m dgcrl_ref report``: 0, 2 on bad input, 130 on Ctrl-C."""
+    try:
+        return _run(argv)
+    except KeyboardInterrupt:
+        print(f"{PROG}: interrupted", file=sys.stderr)
+        return INTERRUPTED

@@ -1,89 +1,70 @@
-"""Table rows: one per (env, method), one interval estimate per metric."""
+"""The report's content: one IQM row per (env, method), the comparison rows, the notes."""
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
-import numpy as np
-
-from dgcrl_ref import metrics, stats
-from dgcrl_ref.report.runs import REFERENCE, ReportError, Run, groups
-from dgcrl_ref.report.transfer import forward_transfer_by_run
-
-METRICS = ("ap", "ft", "forgetting")
-NO_REFERENCE = "n/a (no reference run)"
-IS_REFERENCE = "n/a (reference)"
-FT_UNDEFINED = "n/a (FT_i undefined: a task's reference has the largest area)"
+from dgcrl_ref.report.cells import IS_REFERENCE, NO_REFERENCE, Cell, Row, iqm_cell
+from dgcrl_ref.report.improvement import build_improvements
+from dgcrl_ref.report.runs import REFERENCE, Run, groups
+from dgcrl_ref.report.scores import per_task_scores, sample_of
+from dgcrl_ref.report.settings import Settings
+from dgcrl_ref.report.transfer import shared_ceiling_notes
 
 
-@dataclass(frozen=True)
-class Cell:
-    """One table cell: an interval estimate (or None) and a note shown with or instead of it."""
-
-    interval: stats.Interval | None
-    note: str = ""
+def _coverage(sample: list, group: list[Run]) -> str:
+    """``(k/n seeds)`` when only k of the group's n runs have a value (FT: a reference run)."""
+    return "" if len(sample) == len(group) else f"({len(sample)}/{len(group)} seeds)"
 
 
-@dataclass(frozen=True)
-class Row:
-    """One table row: an (env, method) group, its number of seeds and one cell per metric."""
-
-    env: str
-    method: str
-    seeds: int
-    cells: dict[str, Cell]
-
-
-def _matrix(per_task: list[np.ndarray], unit: str, label: str) -> np.ndarray:
-    """(seeds, tasks) for unit "task", (seeds, 1) of the run means for unit "run"."""
-    if unit == "run":
-        return np.array([[np.mean(v)] for v in per_task])
-    if len({v.shape for v in per_task}) > 1:
-        raise ReportError(f"{label}: runs have different numbers of tasks; use --unit run")
-    return np.stack(per_task)
-
-
-def _cell(
-    per_task: list[np.ndarray], unit: str, label: str, reps: int, seed: int, note: str = ""
-) -> Cell:
-    scores = _matrix(per_task, unit, label)
-    if not np.all(np.isfinite(scores)):
-        return Cell(None, FT_UNDEFINED)
-    estimate = stats.stratified_bootstrap_ci(
-        scores, {"iqm": stats.iqm}, reps=reps, rng=np.random.default_rng(seed)
-    )["iqm"]
-    return Cell(estimate, note)
-
-
-def _ft_cell(group: list[Run], ft: dict, unit: str, reps: int, seed: int) -> Cell:
+def _ft_cell(group: list[Run], scores: dict, settings: Settings, label: str) -> Cell:
     if group[0].method == REFERENCE:
-        return Cell(None, IS_REFERENCE)
-    values = [ft[(r.env, r.method, r.seed)] for r in group if (r.env, r.method, r.seed) in ft]
-    if not values:
-        return Cell(None, NO_REFERENCE)
-    note = "" if len(values) == len(group) else f"({len(values)}/{len(group)} seeds)"
-    return _cell(values, unit, f"{group[0].env}/{group[0].method} FT", reps, seed, note)
+        return Cell(None, None, IS_REFERENCE)
+    sample = sample_of(group, scores, "ft")
+    if not sample:
+        return Cell(None, None, NO_REFERENCE)
+    return iqm_cell(sample, settings, label, _coverage(sample, group))
 
 
-def build_rows(
-    runs: list[Run],
-    *,
-    unit: str = "task",
-    reps: int = 2000,
-    seed: int = 0,
-    ft_ceiling: str = "largest-area",
-) -> list[Row]:
-    """One row per (env, method), envs sorted, methods sorted with the reference last."""
-    ft = forward_transfer_by_run(runs, ft_ceiling)
+def build_rows(runs: list[Run], settings: Settings = Settings(), scores: dict | None = None) -> list[Row]:
+    """One row per (env, method), envs sorted, methods sorted with the reference last.
+
+    ``scores``: :func:`dgcrl_ref.report.scores.per_task_scores` of ``runs`` (computed if None).
+    """
+    scores = per_task_scores(runs, settings) if scores is None else scores
     rows = []
     for (env, method), group in groups(runs).items():
         label = f"{env}/{method}"
         cells = {
-            "ap": _cell([r.p_final for r in group], unit, f"{label} AP", reps, seed),
-            "ft": _ft_cell(group, ft, unit, reps, seed),
-            "forgetting": _cell(
-                [metrics.forgetting_per_task(r.p_end_of_task, r.p_final) for r in group],
-                unit, f"{label} forgetting", reps, seed,
-            ),
+            "ap": iqm_cell(sample_of(group, scores, "ap"), settings, f"{label} AP"),
+            "ft": _ft_cell(group, scores, settings, f"{label} FT"),
+            "forgetting": iqm_cell(sample_of(group, scores, "forgetting"), settings,
+                                   f"{label} forgetting"),
         }
         rows.append(Row(env, method, len(group), cells))
     return rows
+
+
+@dataclass(frozen=True)
+class Report:
+    """Everything a table format prints."""
+
+    settings: Settings
+    rows: list[Row]
+    improvements: list[Row] = field(default_factory=list)
+    #: env -> the methods and seeds of the shared FT ceiling (``--ft-ceiling shared`` only).
+    ceiling_notes: dict[str, str] = field(default_factory=dict)
+    #: The distinct numbers of tasks of the runs, sorted.
+    task_counts: tuple[int, ...] = ()
+
+
+def build_report(runs: list[Run], settings: Settings = Settings()) -> Report:
+    """The rows, the probability-of-improvement rows and the notes of ``runs``."""
+    scores = per_task_scores(runs, settings)
+    notes = shared_ceiling_notes(runs) if settings.ft_ceiling == "shared" else {}
+    return Report(
+        settings,
+        build_rows(runs, settings, scores),
+        build_improvements(runs, settings, scores),
+        notes,
+        tuple(sorted({run.curves.shape[0] for run in runs})),
+    )

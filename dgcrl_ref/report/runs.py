@@ -1,4 +1,9 @@
-"""Run discovery and loading: every folder holding ``config.json`` and ``results.npz`` is a run."""
+"""Run discovery and loading: every folder holding ``config.json`` and ``results.npz`` is a run.
+
+``config.json``: env and method (non-empty strings) and seed (an integer); ``results.npz``:
+``learning_curves`` (N, E), ``p_end_of_task`` (N,), ``p_final`` (N,), finite numbers. Every
+problem raises :class:`ReportError` with a message naming the file.
+"""
 from __future__ import annotations
 
 import os
@@ -30,13 +35,20 @@ class Run:
     p_final: np.ndarray
 
 
+def _check_root(root: Path) -> None:
+    if not root.exists():
+        raise ReportError(f"{root}: no such directory")
+    if not root.is_dir():
+        raise ReportError(f"{root}: is a file, not a directory (give a run directory or a folder "
+                          "holding run directories)")
+
+
 def find_run_dirs(paths) -> list[Path]:
     """Every folder at or below ``paths`` holding both config.json and results.npz, sorted."""
     found = set()
     for raw in paths:
         root = Path(raw)
-        if not root.is_dir():
-            raise ReportError(f"{root}: not a directory")
+        _check_root(root)
         for folder, _, files in os.walk(root):
             if "config.json" in files and "results.npz" in files:
                 found.add(Path(folder).resolve())
@@ -53,28 +65,56 @@ def _finite(path: Path, name: str, value: np.ndarray, ndim: int) -> np.ndarray:
         raise ReportError(f"{path}: {err}") from err
 
 
-def load_run(path: Path) -> Run:
-    """Read and check one run directory; any problem raises ReportError naming the file."""
+def _read(path: Path, load):
+    """``load(path)``; an unreadable file raises ReportError naming it and saying why."""
     try:
-        config = load_json(path / "config.json")
-        arrays = load_npz(path / "results.npz")
-    except (OSError, ValueError) as err:
+        return load(path)
+    except OSError as err:
+        raise ReportError(f"{path}: cannot be read ({err.strerror or err})") from err
+
+
+def _config(path: Path) -> dict:
+    """config.json's env, method (non-empty strings) and seed (an integer)."""
+    try:
+        config = _read(path, load_json)
+    except ValueError as err:  # load_json's message names the file and the JSON error
         raise ReportError(str(err)) from err
     if not isinstance(config, dict):
-        raise ReportError(f"{path / 'config.json'}: expected a JSON object")
+        raise ReportError(f"{path}: expected a JSON object, got {type(config).__name__}")
     missing = [k for k in ("env", "method", "seed") if k not in config]
-    missing += [k for k in ("learning_curves", "p_end_of_task", "p_final") if k not in arrays]
     if missing:
         raise ReportError(f"{path}: missing {', '.join(missing)}")
+    for key in ("env", "method"):
+        if not isinstance(config[key], str) or not config[key]:
+            raise ReportError(f"{path}: {key} must be a non-empty string, got {config[key]!r}")
     if not isinstance(config["seed"], int) or isinstance(config["seed"], bool):
-        raise ReportError(f"{path / 'config.json'}: seed must be an integer, got {config['seed']!r}")
+        raise ReportError(f"{path}: seed must be an integer, got {config['seed']!r}")
+    return config
+
+
+def _results(path: Path) -> dict[str, np.ndarray]:
+    try:
+        arrays = _read(path, load_npz)
+    except ValueError as err:  # zip, format or object-array errors; their text is NumPy's
+        raise ReportError(f"{path}: not a readable .npz array file (corrupt, truncated, not a "
+                          "zip archive, or holding objects instead of numbers)") from err
+    missing = [k for k in ("learning_curves", "p_end_of_task", "p_final") if k not in arrays]
+    if missing:
+        raise ReportError(f"{path}: missing {', '.join(missing)}")
+    return arrays
+
+
+def load_run(path: Path) -> Run:
+    """Read and check one run directory; any problem raises ReportError naming the file."""
+    config = _config(path / "config.json")
     npz = path / "results.npz"
+    arrays = _results(npz)
     curves = _finite(npz, "learning_curves", arrays["learning_curves"], 2)
     end = _finite(npz, "p_end_of_task", arrays["p_end_of_task"], 1)
     final = _finite(npz, "p_final", arrays["p_final"], 1)
     if not curves.shape[0] == end.shape[0] == final.shape[0]:
         raise ReportError(f"{npz}: task counts differ: {curves.shape}, {end.shape}, {final.shape}")
-    return Run(path, str(config["env"]), str(config["method"]), config["seed"], curves, end, final)
+    return Run(path, config["env"], config["method"], config["seed"], curves, end, final)
 
 
 def load_runs(paths) -> list[Run]:
@@ -93,6 +133,7 @@ def load_runs(paths) -> list[Run]:
 
 
 def groups(runs: list[Run]) -> dict[tuple[str, str], list[Run]]:
+    """(env, method) -> its runs by seed; envs sorted, methods sorted with the reference last."""
     order = sorted({(r.env, r.method == REFERENCE, r.method) for r in runs})
     return {
         (env, method): sorted(

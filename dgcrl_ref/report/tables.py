@@ -1,4 +1,4 @@
-"""The report's table formats: markdown, LaTeX and CSV."""
+"""The report's table formats: markdown, LaTeX and CSV, each with its unit line at the top."""
 from __future__ import annotations
 
 import csv
@@ -6,10 +6,16 @@ from io import StringIO
 
 import numpy as np
 
-from dgcrl_ref.report.rows import METRICS, Row
+from dgcrl_ref.report import captions
+from dgcrl_ref.report.cells import HIGHER_IS_BETTER, METRICS, SINGLE_SEED, Cell, Row
+from dgcrl_ref.report.improvement import CANDIDATE
+from dgcrl_ref.report.rows import Report
 
 TITLES = {"ap": "AP", "ft": "FT", "forgetting": "Forgetting"}
-HIGHER_IS_BETTER = {"ap": True, "ft": True, "forgetting": False}
+HEADER = ["Env", "Method", "Seeds", *(TITLES[m] for m in METRICS)]
+#: Probabilities are shown with 3 decimals (they lie in [0, 1]).
+PROBABILITY_DECIMALS = 3
+IQM_SECTION, IMPROVEMENT_SECTION = "IQM", f"P({CANDIDATE} > method)"
 
 
 def _best(rows: list[Row]) -> set[tuple[str, str, str]]:
@@ -17,8 +23,8 @@ def _best(rows: list[Row]) -> set[tuple[str, str, str]]:
     best = set()
     for env in {row.env for row in rows}:
         for metric in METRICS:
-            scored = [(row.cells[metric].interval.point, row.method) for row in rows
-                      if row.env == env and row.cells[metric].interval is not None]
+            scored = [(row.cells[metric].point, row.method) for row in rows
+                      if row.env == env and row.cells[metric].point is not None]
             if not scored:
                 continue
             pick = max if HIGHER_IS_BETTER[metric] else min
@@ -29,8 +35,8 @@ def _best(rows: list[Row]) -> set[tuple[str, str, str]]:
 
 def _decimals(rows: list[Row], metric: str) -> int:
     """Decimals showing 3 significant digits of the column's largest magnitude (1 to 6)."""
-    values = [abs(v) for row in rows if (i := row.cells[metric].interval) is not None
-              for v in (i.point, i.lower, i.upper)]
+    values = [abs(v) for row in rows for v in (row.cells[metric].point, *(row.cells[metric].bounds or ()))
+              if v is not None]
     largest = max(values, default=0.0)
     if largest == 0.0:
         return 1
@@ -38,16 +44,17 @@ def _decimals(rows: list[Row], metric: str) -> int:
 
 
 def _cell_text(cell: Cell, decimals: int) -> str:
-    if cell.interval is None:
+    if cell.point is None:
         return cell.note
-    i = cell.interval
-    text = f"{i.point:.{decimals}f} [{i.lower:.{decimals}f}, {i.upper:.{decimals}f}]"
-    return f"{text} {cell.note}" if cell.note else text
+    if cell.bounds is None:
+        interval = SINGLE_SEED
+    else:
+        interval = f"{cell.bounds[0]:.{decimals}f}, {cell.bounds[1]:.{decimals}f}"
+    return " ".join(part for part in (f"{cell.point:.{decimals}f} [{interval}]", cell.note) if part)
 
 
-def _text_rows(rows: list[Row], bold, escape=lambda text: text) -> list[list[str]]:
+def _text_rows(rows: list[Row], digits: dict[str, int], best: set, bold, escape) -> list[list[str]]:
     """Env, method, seeds and one cell per metric, each ``escape``d; ``bold(text)`` marks the best."""
-    best, digits = _best(rows), {m: _decimals(rows, m) for m in METRICS}
     table = []
     for row in rows:
         cells = []
@@ -58,17 +65,28 @@ def _text_rows(rows: list[Row], bold, escape=lambda text: text) -> list[list[str
     return table
 
 
-def _caption(unit: str, reps: int, seed: int) -> str:
-    over = "seeds and tasks (pooled)" if unit == "task" else "seeds (per-run averages)"
-    return (f"IQM over {over} [95% stratified bootstrap CI, {reps} reps, seed {seed}]. "
-            "Bold: best per env (forgetting: lowest).")
+def _sections(report: Report, bold, escape=lambda text: text) -> tuple[list, list]:
+    """The IQM table's text rows (best bold) and the comparison table's (3 decimals, no bold)."""
+    digits = {m: _decimals(report.rows, m) for m in METRICS}
+    main = _text_rows(report.rows, digits, _best(report.rows), bold, escape)
+    fixed = dict.fromkeys(METRICS, PROBABILITY_DECIMALS)
+    return main, _text_rows(report.improvements, fixed, set(), bold, escape)
 
 
-def format_markdown(rows: list[Row], unit: str, reps: int, seed: int) -> str:
-    header = ["Env", "Method", "Seeds", *(TITLES[m] for m in METRICS)]
-    lines = ["| " + " | ".join(header) + " |", "|---|---|---:|---|---|---|"]
-    lines += ["| " + " | ".join(r) + " |" for r in _text_rows(rows, lambda t: f"**{t}**")]
-    return "\n".join(lines) + f"\n\n{_caption(unit, reps, seed)}\n"
+def _markdown_table(rows: list[list[str]]) -> list[str]:
+    lines = ["| " + " | ".join(HEADER) + " |", "|---|---|---:|---|---|---|"]
+    return lines + ["| " + " | ".join(r) + " |" for r in rows]
+
+
+def format_markdown(report: Report) -> str:
+    main, improvements = _sections(report, lambda text: f"**{text}**")
+    lines = [captions.unit_line(report), captions.options_line(report), ""]
+    lines += _markdown_table(main)
+    lines += ["", captions.BOLD_LINE, *captions.ceiling_lines(report)]
+    if improvements:
+        lines += ["", captions.improvement_line(report), ""]
+        lines += _markdown_table(improvements)
+    return "\n".join(lines) + "\n"
 
 
 _LATEX_SPECIAL = {
@@ -83,37 +101,49 @@ def _latex_escape(text: str) -> str:
     return "".join(_LATEX_SPECIAL.get(char, char) for char in text)
 
 
-def format_latex(rows: list[Row], unit: str, reps: int, seed: int) -> str:
-    header = ["Env", "Method", "Seeds", *(TITLES[m] for m in METRICS)]
-    cells = _text_rows(rows, lambda text: rf"\textbf{{{text}}}", _latex_escape)
-    body = [" & ".join(r) + r" \\" for r in cells]
-    return "\n".join([
-        f"% {_caption(unit, reps, seed)}",
-        r"\begin{tabular}{llrlll}",
-        r"\hline",
-        " & ".join(header) + r" \\",
-        r"\hline",
-        *body,
-        r"\hline",
-        r"\end{tabular}",
-    ]) + "\n"
+def _latex_table(rows: list[list[str]]) -> list[str]:
+    body = [" & ".join(r) + r" \\" for r in rows]
+    return [r"\begin{tabular}{llrlll}", r"\hline", " & ".join(HEADER) + r" \\", r"\hline",
+            *body, r"\hline", r"\end{tabular}"]
 
 
-def format_csv(rows: list[Row], unit: str, reps: int, seed: int) -> str:
-    """Full-precision CSV: point, lower, upper and note per metric; empty numbers where n/a."""
-    header = ["env", "method", "seeds"]
+def format_latex(report: Report) -> str:
+    """Tabular environments; the captions as % comments (text after % is not typeset)."""
+    main, improvements = _sections(report, lambda text: rf"\textbf{{{text}}}", _latex_escape)
+    lines = [f"% {captions.unit_line(report)}", f"% {captions.options_line(report)}"]
+    lines += _latex_table(main)
+    lines += [f"% {line}" for line in (captions.BOLD_LINE, *captions.ceiling_lines(report))]
+    if improvements:
+        lines += [f"% {captions.improvement_line(report)}", *_latex_table(improvements)]
+    return "\n".join(lines) + "\n"
+
+
+def _csv_cells(cell: Cell) -> list:
+    if cell.point is None:
+        return ["", "", "", cell.note]
+    if cell.bounds is None:
+        return [repr(cell.point), "", "", " ".join(filter(None, (f"interval {SINGLE_SEED}", cell.note)))]
+    return [repr(cell.point), repr(cell.bounds[0]), repr(cell.bounds[1]), cell.note]
+
+
+def format_csv(report: Report) -> str:
+    """Full-precision CSV, one row per table row; ``section`` tells the IQM rows from the
+    P(dgcrl > method) rows; ``unit``, ``ft_ceiling`` and ``forgetting_reading`` say how the
+    numbers were computed; empty numbers where n/a."""
+    header = ["section", "env", "method", "seeds"]
     for m in METRICS:
         header += [m, f"{m}_lower", f"{m}_upper", f"{m}_note"]
+    header += ["unit", "ft_ceiling", "forgetting_reading"]
     out = StringIO()
     writer = csv.writer(out, lineterminator="\n")
     writer.writerow(header)
-    for row in rows:
-        line = [row.env, row.method, row.seeds]
-        for m in METRICS:
-            i = row.cells[m].interval
-            line += [repr(i.point), repr(i.lower), repr(i.upper)] if i else ["", "", ""]
-            line.append(row.cells[m].note)
-        writer.writerow(line)
+    unit, forgetting = captions.unit_line(report), captions.forgetting_text(report.settings)
+    for section, rows in ((IQM_SECTION, report.rows), (IMPROVEMENT_SECTION, report.improvements)):
+        for row in rows:
+            cells = [value for m in METRICS for value in _csv_cells(row.cells[m])]
+            shared = report.ceiling_notes.get(row.env)
+            ceiling = captions.ceiling_text(report.settings) + (f" Shared by: {shared}." if shared else "")
+            writer.writerow([section, row.env, row.method, row.seeds, *cells, unit, ceiling, forgetting])
     return out.getvalue()
 
 

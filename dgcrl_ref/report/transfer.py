@@ -1,4 +1,17 @@
-"""Forward transfer of every run against the reference run of its env and seed."""
+"""Forward transfer of every run against the reference run of its env and seed.
+
+``--ft-ceiling`` picks the curves whose areas form max(A, AUC^b) (paper, section 5) and how the
+maximum is read (:data:`dgcrl_ref.metrics.CEILINGS`):
+
+* ``shared``: the largest area over every run of the same (env, seed) in the report, all methods
+  and the reference, so all methods' FT_i share one denominator scale;
+* ``own``: the largest area among the run's own curves and the reference's (the paper's A);
+* ``peak-return``: the area of a constant curve at the largest single return of the run's and
+  the reference's curves (the authors' data_process.py).
+
+FT_i does not depend on C (it cancels); C is the smallest offset making the areas in play
+non-negative (:func:`dgcrl_ref.metrics.auc_offset`).
+"""
 from __future__ import annotations
 
 import numpy as np
@@ -6,22 +19,64 @@ import numpy as np
 from dgcrl_ref import metrics
 from dgcrl_ref.report.runs import REFERENCE, Run
 
+#: --ft-ceiling -> (the metrics module's reading of the maximum, whether other methods join A).
+_READINGS = {"shared": ("largest-area", True), "own": ("largest-area", False),
+             "peak-return": ("peak-return", False)}
 
-def forward_transfer_by_run(runs: list[Run], ceiling: str = "largest-area") -> dict[tuple, np.ndarray]:
+
+def _reference_of(run: Run, by_key: dict) -> Run | None:
+    """The reference run of ``run``'s env and seed with curves of the same shape, if any."""
+    ref = by_key.get((run.env, REFERENCE, run.seed))
+    if run.method == REFERENCE or ref is None or ref.curves.shape != run.curves.shape:
+        return None
+    return ref
+
+
+def forward_transfer_by_run(runs: list[Run], ceiling: str = "shared") -> dict[tuple, np.ndarray]:
     """FT_i per run, keyed (env, method, seed), for every non-reference run that has a reference.
 
-    C and the ceiling max(A, AUC^b) per (env, seed): over all methods' curves of that env and
-    seed, so the methods' FT values share one scale.
+    Entries are NaN where FT_i is undefined (0/0) and -inf where only the denominator is 0
+    (:func:`dgcrl_ref.metrics.forward_transfer_per_task`).
     """
+    reading, shared = _READINGS[ceiling]
     by_key = {(r.env, r.method, r.seed): r for r in runs}
     result = {}
     for run in runs:
-        ref = by_key.get((run.env, REFERENCE, run.seed))
-        if run.method == REFERENCE or ref is None or ref.curves.shape != run.curves.shape:
+        ref = _reference_of(run, by_key)
+        if ref is None:
             continue
         same_seed = [r.curves for r in runs if (r.env, r.seed) == (run.env, run.seed)]
-        offset = metrics.auc_offset(*same_seed)
+        compared = same_seed if shared else []
+        offset = metrics.auc_offset(run.curves, ref.curves, *compared)
         result[(run.env, run.method, run.seed)] = metrics.forward_transfer_per_task(
-            run.curves, ref.curves, offset, ceiling, compared=same_seed
+            run.curves, ref.curves, offset, reading, compared=compared
         )
     return result
+
+
+def shared_ceiling_sets(runs: list[Run]) -> dict[str, dict[int, tuple[str, ...]]]:
+    """With ``shared``: env -> seed -> the methods whose curves formed that seed's ceiling.
+
+    Only (env, seed) pairs where some run has an FT (a reference of the same shape) appear.
+    """
+    by_key = {(r.env, r.method, r.seed): r for r in runs}
+    sets: dict[str, dict[int, tuple[str, ...]]] = {}
+    for run in runs:
+        if _reference_of(run, by_key) is not None:
+            methods = sorted(r.method for r in runs if (r.env, r.seed) == (run.env, run.seed))
+            sets.setdefault(run.env, {})[run.seed] = tuple(methods)
+    return sets
+
+
+def shared_ceiling_notes(runs: list[Run]) -> dict[str, str]:
+    """One line per env naming the methods and seeds of the shared ceiling, e.g.
+    ``dgcrl, naive, reference (seeds 6, 14); dgcrl, reference (seed 20)``."""
+    notes = {}
+    for env, by_seed in sorted(shared_ceiling_sets(runs).items()):
+        seeds_of: dict[tuple[str, ...], list[int]] = {}
+        for seed, methods in sorted(by_seed.items()):
+            seeds_of.setdefault(methods, []).append(seed)
+        parts = [f"{', '.join(methods)} (seed{'s' if len(seeds) > 1 else ''} "
+                 f"{', '.join(map(str, seeds))})" for methods, seeds in seeds_of.items()]
+        notes[env] = "; ".join(parts)
+    return notes

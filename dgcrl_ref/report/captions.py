@@ -1,0 +1,58 @@
+"""The sentences printed with every table: unit, options, bold rule, ceiling sets, comparison."""
+from __future__ import annotations
+
+from dgcrl_ref.report.improvement import CANDIDATE
+from dgcrl_ref.report.rows import Report
+from dgcrl_ref.report.settings import CONFIDENCE, FORGETTING_READINGS, FT_CEILINGS, Settings
+
+
+def _counted(counts, word: str) -> str:
+    values = sorted(set(counts))
+    return f"{' or '.join(map(str, values))} {word}{'' if values == [1] else 's'}"
+
+
+def _interval(report: Report, resampled: str) -> str:
+    s = report.settings
+    return (f"{CONFIDENCE:.0%} stratified bootstrap CI, {resampled} "
+            f"({s.reps} reps, seed {s.seed}; n/a from 1 seed)")
+
+
+def unit_line(report: Report) -> str:
+    """What one score is, what is aggregated and how the interval is drawn."""
+    tasks = _counted(report.task_counts, "task")
+    if report.settings.unit == "run":
+        seeds = sorted({row.seeds for row in report.rows})
+        over = _counted(seeds, "seed") if len(seeds) == 1 else "the seeds of each row (column Seeds)"
+        return (f"Unit: one value per run (mean over its {tasks}); IQM over {over}; "
+                f"{_interval(report, 'seeds resampled')}.")
+    return (f"Unit: one value per (seed, task), {tasks} per run; IQM over the pooled seeds x tasks "
+            f"values; {_interval(report, 'seeds resampled within each task')}.")
+
+
+def ceiling_text(settings: Settings) -> str:
+    return f"FT ceiling max(A, AUC^b) ({settings.ft_ceiling}): {FT_CEILINGS[settings.ft_ceiling]}."
+
+
+def forgetting_text(settings: Settings) -> str:
+    return (f"Forgetting F_i = p_i(i Delta) - p_i(T), p_i(i Delta) ({settings.forgetting}): "
+            f"{FORGETTING_READINGS[settings.forgetting]}.")
+
+
+def options_line(report: Report) -> str:
+    return f"{ceiling_text(report.settings)} {forgetting_text(report.settings)}"
+
+
+BOLD_LINE = "Bold: best point estimate per env and column (forgetting: lowest)."
+
+
+def ceiling_lines(report: Report) -> list[str]:
+    """With the shared ceiling, one line per env naming the runs that formed it."""
+    return [f"FT ceiling of {env} shared by: {runs}." for env, runs in report.ceiling_notes.items()]
+
+
+def improvement_line(report: Report) -> str:
+    resampled = "both methods' seeds resampled independently"
+    return (f"P({CANDIDATE} > method), the probability of improvement (Agarwal et al. 2021): "
+            "P(X > Y) + P(X = Y)/2 for one run of each method, averaged over the score columns; "
+            f"forgetting: P({CANDIDATE}'s forgetting < the method's). Same scores as above; "
+            f"{_interval(report, resampled)}.")

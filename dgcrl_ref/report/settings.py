@@ -1,0 +1,49 @@
+"""What the report computes: the aggregation unit, the FT ceiling and the forgetting reading.
+
+Each option's choices with the sentence that the tables print about it (SPEC section 4).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+#: Confidence of every interval: 95%, as in Agarwal et al. (2021) and the paper's section 5.
+CONFIDENCE = 0.95
+
+UNITS = {
+    "run": "one value per run (the mean over its tasks), IQM over seeds (the paper's tables)",
+    "task": "one value per (seed, task), IQM over the pooled seeds x tasks values",
+}
+FT_CEILINGS = {
+    "shared": "the largest area of any curve of the env and seed, every method's and the "
+              "reference's (one scale for all methods)",
+    "own": "the largest area among the method's own and the reference's curves "
+           "(the paper's set A)",
+    "peak-return": "the area of a constant curve at the largest single return of the "
+                   "method's and the reference's curves (the authors' data_process.py)",
+}
+#: Readings of p_i(i Delta), as :data:`dgcrl_ref.metrics.FORGETTING_READINGS`.
+FORGETTING_READINGS = {
+    "evaluation": "the evaluation right after task i (p_end_of_task)",
+    "last-episode": "the last point of task i's learning curve (the authors' code)",
+}
+
+
+@dataclass(frozen=True)
+class Settings:
+    """The report's options; defaults match the paper's tables (one value per run, IQM)."""
+
+    unit: str = "run"
+    reps: int = 2000
+    seed: int = 0
+    ft_ceiling: str = "shared"
+    forgetting: str = "evaluation"
+
+    def __post_init__(self) -> None:
+        for name, choices in (("unit", UNITS), ("ft_ceiling", FT_CEILINGS),
+                              ("forgetting", FORGETTING_READINGS)):
+            if getattr(self, name) not in choices:
+                raise ValueError(f"{name} must be one of {', '.join(choices)}, got {getattr(self, name)!r}")
+        if isinstance(self.reps, bool) or not isinstance(self.reps, int) or self.reps < 1:
+            raise ValueError(f"reps must be a positive integer, got {self.reps!r}")
+        if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
+            raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
