@@ -1,6 +1,7 @@
 """``dgcrl_ref report`` on synthetic run directories: tables, units, options, comparisons."""
 import csv
 import io
+import sys
 
 import numpy as np
 import pytest
@@ -305,7 +306,7 @@ def test_plot_dir_option(runs_root, tmp_path):
 
 
 def test_missing_matplotlib_is_a_note(runs_root, tmp_path, monkeypatch, capsys):
-    monkeypatch.setitem(__import__("sys").modules, "matplotlib.figure", None)
+    monkeypatch.setitem(sys.modules, "matplotlib.figure", None)  # import fails
     code, text = run_report(tmp_path, runs_root / "navigation-v3", reps=20)
     assert code == 0 and text.startswith("Unit: ")
     assert "note: matplotlib is not installed, plots skipped" in capsys.readouterr().err
