@@ -69,10 +69,13 @@ def run_command(prog: str, main: Callable[[], int]) -> int:
 
     ``main`` handles what it can say better itself (a run's Ctrl-C names the checkpoint);
     whatever escapes is mapped here: UsageError and OSError to one line and 2, KeyboardInterrupt
-    to 130, anything else is a bug: traceback, a request to report it, and 1.
+    to 130, argparse's exits to their code (so the caller always gets an int back), anything
+    else is a bug: traceback, a request to report it, and 1.
     """
     try:
         return main()
+    except SystemExit as exit_:  # argparse: --help (0) or a refused argument (2, already printed)
+        return exit_.code if isinstance(exit_.code, int) else EXIT_USAGE
     except UsageError as err:
         print(f"{prog}: error: {err}", file=sys.stderr)
         return EXIT_USAGE

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -19,6 +18,7 @@ from dgcrl_ref.initial_demos import shipped_demos_dir
 from dgcrl_ref.learner import TD3Config, check_device
 from dgcrl_ref.mlp import num_params
 from dgcrl_ref.presets import EVALUATION_TASK_SEED, get_preset
+from dgcrl_ref.provenance import physical_memory
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.td3 import network_sizes
 
@@ -277,14 +277,6 @@ def estimated_memory(config: RunConfig, obs_dim: int, act_dim: int) -> dict[str,
     if config.method == "dgcrl":
         parts["grown repository"] = config.tasks * config.episodes * HORIZON * act_dim * 8 * 2
     return parts
-
-
-def physical_memory() -> int | None:
-    """Bytes of physical memory, or None where the system does not say."""
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (ValueError, OSError, AttributeError):
-        return None
 
 
 def _check_memory(config: RunConfig, env) -> None:

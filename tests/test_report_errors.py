@@ -50,13 +50,13 @@ def test_a_file_is_not_a_run_directory(run_dir, capsys):
 def test_non_zip_results(run_dir, capsys):
     (run_dir / "results.npz").write_bytes(b"not a zip file")
     err = refused(capsys, run_dir)
-    assert f"{run_dir / 'results.npz'}: not a readable .npz array file" in err
+    assert f"{run_dir / 'results.npz'}: not an .npz array file (it is not a zip archive)" in err
 
 
 def test_truncated_results(run_dir, capsys):
     data = (run_dir / "results.npz").read_bytes()
     (run_dir / "results.npz").write_bytes(data[: len(data) // 2])
-    assert "results.npz: not a readable .npz array file" in refused(capsys, run_dir)
+    assert "results.npz: damaged or truncated .npz array file" in refused(capsys, run_dir)
 
 
 def test_corrupt_member_of_results(run_dir, capsys):
@@ -64,14 +64,14 @@ def test_corrupt_member_of_results(run_dir, capsys):
     path = run_dir / "results.npz"
     with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_STORED) as archive:
         archive.writestr("p_final.npy", b"\x93NUMPY" + b"\x00" * 100)
-    assert "results.npz: not a readable .npz array file" in refused(capsys, run_dir)
+    assert "results.npz: damaged" in refused(capsys, run_dir)
 
 
 def test_object_arrays_are_refused_without_numpy_hints(run_dir, capsys):
     # An .npz holding a pickled object array, made here as the hostile input it stands for.
     np.savez(run_dir / "results.npz", learning_curves=np.array([None, 1], dtype=object),
              p_end_of_task=np.zeros(1), p_final=np.zeros(1))
-    assert "holding objects instead of numbers" in refused(capsys, run_dir)
+    assert "holds an object array" in refused(capsys, run_dir)
 
 
 def test_unreadable_results(run_dir, capsys):
@@ -136,10 +136,10 @@ def test_unit_task_needs_equal_task_counts(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("args, message", [
-    (["--reps", "0"], "argument --reps: must be a positive integer, got '0'"),
-    (["--reps", "many"], "argument --reps: must be a positive integer, got 'many'"),
-    (["--seed", "-1"], "argument --seed: must be a non-negative integer, got '-1'"),
-    (["--seed", "1.5"], "argument --seed: must be a non-negative integer, got '1.5'"),
+    (["--reps", "0"], "argument --reps: '0' is not a positive integer"),
+    (["--reps", "many"], "argument --reps: 'many' is not a positive integer"),
+    (["--seed", "-1"], "argument --seed: '-1' is not a seed (a non-negative integer)"),
+    (["--seed", "1.5"], "argument --seed: '1.5' is not a seed (a non-negative integer)"),
     (["--format", "html"], "argument --format: invalid choice: 'html'"),
     (["--ft-ceiling", "largest-area"], "argument --ft-ceiling: invalid choice: 'largest-area'"),
     (["--forgetting", "first"], "argument --forgetting: invalid choice"),
@@ -160,7 +160,7 @@ def test_reps_too_large_for_the_machine(run_dir, capsys):
 def test_reps_refused_from_the_score_sizes(tmp_path, capsys, monkeypatch):
     for seed in (6, 14):
         write_run(tmp_path, "navigation-v1", "dgcrl", seed, tasks=4)
-    monkeypatch.setattr(cli, "physical_memory", lambda: 2**20)  # 1 MiB: the limit is 512 KiB
+    monkeypatch.setattr(cli.provenance, "physical_memory", lambda: 2**20)  # 1 MiB: the limit is 512 KiB
     # unit task: 2 seeds x 4 tasks = 8 scores; 10000 reps x 8 x 8 bytes = 640000 > 524288.
     err = refused(capsys, tmp_path, "--reps", "10000", "--unit", "task")
     assert "about 625 KiB (10000 replicates x 8 scores x 8 bytes)" in err
@@ -198,7 +198,7 @@ def test_ctrl_c_exits_130_with_one_line(run_dir, capsys, monkeypatch):
 
     monkeypatch.setattr(cli, "build_report", interrupted)
     assert report.main([str(run_dir)]) == 130
-    assert capsys.readouterr().err == "python -m dgcrl_ref report: interrupted\n"
+    assert capsys.readouterr().err.strip() == "python -m dgcrl_ref report: interrupted"
 
 
 def test_a_failed_write_says_what_happened(run_dir, tmp_path, capsys, monkeypatch):
@@ -206,6 +206,6 @@ def test_a_failed_write_says_what_happened(run_dir, tmp_path, capsys, monkeypatc
         raise OSError(28, "No space left on device", str(path))
 
     monkeypatch.setattr(cli, "save_bytes", full)
-    assert report.main([str(run_dir), "--reps", "10", "--out", str(tmp_path / "t.md")]) == 1
+    assert report.main([str(run_dir), "--reps", "10", "--out", str(tmp_path / "t.md")]) == 2
     err = capsys.readouterr().err
-    assert err == f"{PREFIX}cannot write {tmp_path / 't.md'}: No space left on device\n"
+    assert err == f"{PREFIX}{tmp_path / 't.md'}: No space left on device (the disk is full or a file-size limit was reached)\n"

@@ -2,15 +2,15 @@
 
 Every bad input (options, paths, run files, a bootstrap too large for memory) stops before any
 computation with one line ``python -m dgcrl_ref report: error: ...`` on stderr and exit code 2;
-Ctrl-C stops with one line and 130; a table or plot that cannot be written at the end: 1.
+the exit codes are every command's (:mod:`dgcrl_ref.errors`).
 """
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from pathlib import Path
 
+from dgcrl_ref import commandline, provenance
 from dgcrl_ref.io import save_bytes
 from dgcrl_ref.report.plots import MAX_PLOT_POINTS, plot_returns
 from dgcrl_ref.report.rows import build_report
@@ -21,34 +21,6 @@ from dgcrl_ref.report.tables import FORMATTERS
 PROG = "python -m dgcrl_ref report"
 #: A bootstrap whose estimated size exceeds this share of the physical memory is refused.
 MEMORY_SHARE = 0.5
-#: Exit code of Ctrl-C (128 + SIGINT), as a shell reports it.
-INTERRUPTED = 130
-
-
-class _Parser(argparse.ArgumentParser):
-    """argparse with the command's one-line error format (no usage block)."""
-
-    def error(self, message: str):
-        print(f"{self.prog}: error: {message}", file=sys.stderr)
-        raise SystemExit(2)
-
-
-def _integer(text: str, smallest: int, wanted: str) -> int:
-    try:
-        value = int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"must be {wanted}, got {text!r}") from None
-    if value < smallest:
-        raise argparse.ArgumentTypeError(f"must be {wanted}, got {text!r}")
-    return value
-
-
-def _reps(text: str) -> int:
-    return _integer(text, 1, "a positive integer")
-
-
-def _seed(text: str) -> int:
-    return _integer(text, 0, "a non-negative integer")
 
 
 def _choices_help(choices: dict[str, str], default: str) -> str:
@@ -56,15 +28,15 @@ def _choices_help(choices: dict[str, str], default: str) -> str:
                      for name, text in choices.items())
 
 
-def _parser() -> argparse.ArgumentParser:
+def _parser() -> commandline.ArgumentParser:
     defaults = Settings()
-    p = _Parser(prog=PROG, description="Tables (markdown, LaTeX, CSV) and return plots from finished runs.")
+    p = commandline.ArgumentParser(prog=PROG, description="Tables (markdown, LaTeX, CSV) and return plots from finished runs.")
     p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories or folders containing them")
     p.add_argument("--format", choices=sorted(FORMATTERS), default="markdown")
     p.add_argument("--out", type=Path, help="table file (default: stdout); plots go beside it")
     p.add_argument("--plot-dir", type=Path, help="folder for returns.png/.pdf (default: beside --out)")
-    p.add_argument("--reps", type=_reps, default=defaults.reps, help="bootstrap replicates (default 2000)")
-    p.add_argument("--seed", type=_seed, default=defaults.seed, help="bootstrap seed (default 0)")
+    p.add_argument("--reps", type=commandline.positive_int, default=defaults.reps, help="bootstrap replicates (default 2000)")
+    p.add_argument("--seed", type=commandline.seed, default=defaults.seed, help="bootstrap seed (default 0)")
     p.add_argument("--unit", choices=list(UNITS), default=defaults.unit,
                    help=_choices_help(UNITS, defaults.unit))
     p.add_argument("--ft-ceiling", choices=list(FT_CEILINGS), default=defaults.ft_ceiling,
@@ -94,14 +66,6 @@ def _check_output(path: Path | None, option: str, *, folder: bool) -> None:
         raise ReportError(f"{option} {path}: cannot be written, no write permission in {ancestor}")
 
 
-def physical_memory() -> int | None:
-    """The machine's physical memory in bytes (os.sysconf), None where it is not available."""
-    try:
-        return os.sysconf("SC_PAGE_SIZE") * os.sysconf("SC_PHYS_PAGES")
-    except (AttributeError, ValueError, OSError):
-        return None
-
-
 def _bytes_text(count: float) -> str:
     units = ("bytes", "KiB", "MiB", "GiB", "TiB", "PiB")
     power = 0
@@ -113,7 +77,7 @@ def _bytes_text(count: float) -> str:
 def _check_memory(reps: int, scores: int) -> None:
     """Refuse when reps x scores x 8 bytes (one float64 per resampled score and replicate)
     exceeds MEMORY_SHARE of the physical memory."""
-    memory = physical_memory()
+    memory = provenance.physical_memory()
     needed = reps * scores * 8
     if memory is not None and needed > MEMORY_SHARE * memory:
         raise ReportError(
@@ -168,36 +132,19 @@ def _write(args, table: str, runs: list[Run], plots: bool) -> None:
 
 
 def _run(argv) -> int:
-    try:
-        args = _parser().parse_args(argv)
-    except SystemExit as exit_:
-        return exit_.code if isinstance(exit_.code, int) else 2
-    try:
-        settings = Settings(args.unit, args.reps, args.seed, args.ft_ceiling, args.forgetting)
-        _check_output(args.out, "--out", folder=False)
-        _check_output(args.plot_dir, "--plot-dir", folder=True)
-        _check_memory(args.reps, 1)
-        runs = load_runs(args.run_dirs)
-        plots = _plot_base(args) is not None and _has_matplotlib()
-        _check_memory(args.reps, _largest_scores(runs, args.unit, plots))
-        report = build_report(runs, settings)
-    except ReportError as err:
-        print(f"{PROG}: error: {err}", file=sys.stderr)
-        return 2
-    table = FORMATTERS[args.format](report)
-    try:
-        _write(args, table, runs, plots)
-    except OSError as err:
-        print(f"{PROG}: error: cannot write {err.filename or 'the output'}: {err.strerror or err}",
-              file=sys.stderr)
-        return 1
+    args = _parser().parse_args(argv)
+    settings = Settings(args.unit, args.reps, args.seed, args.ft_ceiling, args.forgetting)
+    _check_output(args.out, "--out", folder=False)
+    _check_output(args.plot_dir, "--plot-dir", folder=True)
+    _check_memory(args.reps, 1)
+    runs = load_runs(args.run_dirs)
+    plots = _plot_base(args) is not None and _has_matplotlib()
+    _check_memory(args.reps, _largest_scores(runs, args.unit, plots))
+    report = build_report(runs, settings)
+    _write(args, FORMATTERS[args.format](report), runs, plots)
     return 0
 
 
 def main(argv=None) -> int:
-    """Entry point of ``python -m dgcrl_ref report``: 0, 2 on bad input, 130 on Ctrl-C."""
-    try:
-        return _run(argv)
-    except KeyboardInterrupt:
-        print(f"{PROG}: interrupted", file=sys.stderr)
-        return INTERRUPTED
+    """Entry point of ``python -m dgcrl_ref report``; exit codes as every command's."""
+    return commandline.run_command(PROG, lambda: _run(argv))

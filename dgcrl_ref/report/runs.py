@@ -13,13 +13,14 @@ from pathlib import Path
 import numpy as np
 
 from dgcrl_ref.arrays import finite_array
+from dgcrl_ref.errors import UsageError
 from dgcrl_ref.io import load_json, load_npz
 
 REFERENCE = "reference"
 
 
-class ReportError(Exception):
-    """Bad input for the report: no runs, unreadable or inconsistent files."""
+class ReportError(UsageError):
+    """Bad input for the report: no runs, unreadable or inconsistent files (exit code 2)."""
 
 
 @dataclass(frozen=True)
@@ -66,19 +67,19 @@ def _finite(path: Path, name: str, value: np.ndarray, ndim: int) -> np.ndarray:
 
 
 def _read(path: Path, load):
-    """``load(path)``; an unreadable file raises ReportError naming it and saying why."""
+    """``load(path)``; an unreadable or malformed file raises ReportError naming it and saying
+    why (dgcrl_ref.io's messages name the file and never pass on NumPy's pickle hints)."""
     try:
         return load(path)
     except OSError as err:
         raise ReportError(f"{path}: cannot be read ({err.strerror or err})") from err
+    except ValueError as err:
+        raise ReportError(str(err)) from err
 
 
 def _config(path: Path) -> dict:
     """config.json's env, method (non-empty strings) and seed (an integer)."""
-    try:
-        config = _read(path, load_json)
-    except ValueError as err:  # load_json's message names the file and the JSON error
-        raise ReportError(str(err)) from err
+    config = _read(path, load_json)
     if not isinstance(config, dict):
         raise ReportError(f"{path}: expected a JSON object, got {type(config).__name__}")
     missing = [k for k in ("env", "method", "seed") if k not in config]
@@ -93,11 +94,7 @@ def _config(path: Path) -> dict:
 
 
 def _results(path: Path) -> dict[str, np.ndarray]:
-    try:
-        arrays = _read(path, load_npz)
-    except ValueError as err:  # zip, format or object-array errors; their text is NumPy's
-        raise ReportError(f"{path}: not a readable .npz array file (corrupt, truncated, not a "
-                          "zip archive, or holding objects instead of numbers)") from err
+    arrays = _read(path, load_npz)
     missing = [k for k in ("learning_curves", "p_end_of_task", "p_final") if k not in arrays]
     if missing:
         raise ReportError(f"{path}: missing {', '.join(missing)}")
