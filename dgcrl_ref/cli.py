@@ -19,6 +19,8 @@ from dgcrl_ref.commandline import (
     seed,
 )
 from dgcrl_ref.config import METHODS, RunConfig, RunError, resolve_config
+from dgcrl_ref.curriculum import CURRICULA
+from dgcrl_ref.episode_log import check_tensorboard
 from dgcrl_ref.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from dgcrl_ref.presets import PRESETS
 
@@ -62,6 +64,10 @@ def run_parser() -> ArgumentParser:
     p.add_argument("--beta", dest="beta_schedule", choices=["paper", "fixed"],
                    help="rollback threshold schedule: paper (1.3/0.7 to 1 at 75%%, default) or "
                         "fixed (1.2, released navigation code)")
+    p.add_argument("--curriculum", choices=CURRICULA,
+                   help="reading of Algorithm 1: released-code (default: two tests, the guide "
+                        "replaced by better rollouts) or paper (as printed: one test r > beta r_thr, "
+                        "h from H, the guide fixed per task); SPEC.md section 3")
     p.add_argument("--noise", dest="noise_schedule", choices=["constant", "schedule"],
                    help="exploration noise: constant (table A.1, default) or schedule (0.08 to 0.01)")
     p.add_argument("--backend", help="learner backend (numpy, the default; torch; ...)")
@@ -76,6 +82,9 @@ def run_parser() -> ArgumentParser:
                    help="continue the runs in --out from their last checkpoint")
     p.add_argument("--quick", action="store_true",
                    help="smoke test: 3 tasks x 10 episodes (about a minute)")
+    p.add_argument("--tensorboard", type=Path, metavar="DIR",
+                   help="also write the per-episode trace as TensorBoard scalars under DIR/seed_<s> "
+                        "(needs the tensorboard extra)")
     p.add_argument("--quiet", action="store_true", help="no progress output")
     return p
 
@@ -84,6 +93,7 @@ def _configs(args) -> list[RunConfig]:
     overrides = {
         "tasks": args.tasks, "episodes": args.episodes, "reset": args.reset,
         "beta_schedule": args.beta_schedule, "noise_schedule": args.noise_schedule,
+        "curriculum": args.curriculum,
         "backend": args.backend, "device": args.device, "dtype": args.dtype,
         "hidden": tuple(args.hidden) if args.hidden else None,
     }
@@ -124,6 +134,8 @@ def main_run(argv: list[str]) -> int:
     out = args.out or default_out(args)
     configs = _configs(args)
     _check_all(configs, out, args.resume)
+    if args.tensorboard is not None:
+        check_tensorboard()
     total = sum(c.tasks * c.episodes for c in configs)
     progress = Progress(total, enabled=not args.quiet)
     command = f"{PROG} {shlex.join(argv)}"
@@ -131,8 +143,9 @@ def main_run(argv: list[str]) -> int:
     for config in configs:
         run_dir = out / f"seed_{config.seed}"
         try:
-            summary = run(config, run_dir, resume=args.resume, progress=progress,
-                          command=command)
+            board = None if args.tensorboard is None else args.tensorboard / f"seed_{config.seed}"
+            summary = run(config, run_dir, resume=args.resume, progress=progress, command=command,
+                          tensorboard=board)
         except KeyboardInterrupt:
             progress.message(_stopped(config, run_dir, "interrupted") + f". Resume with: {resume_command}",
                              always=True)

@@ -30,7 +30,7 @@ REPOSITORY_METHODS = ("dgcrl", "itr", "etr")
 
 _LEARNER_KEYS = {"backend", "device", "dtype", "hidden", "layer_norm", "batch_size", "buffer_size",
                  "noise_schedule", "exploration_noise"}
-_GUIDE_KEYS = {"reset", "beta_schedule", "delta_h"}
+_GUIDE_KEYS = {"reset", "beta_schedule", "delta_h", "curriculum"}
 OPTIONS_BY_METHOD = {
     "dgcrl": _LEARNER_KEYS | _GUIDE_KEYS | {"demos", "demo_fraction"},
     "naive": _LEARNER_KEYS,
@@ -102,6 +102,9 @@ class RunConfig:
     """Device of the backend (cpu; cuda for torch)."""
     td3: TD3Config
     """The learner's hyperparameters (table A.1)."""
+    curriculum: str = "released-code"
+    """The reading of Algorithm 1: "released-code" or "paper" (SPEC.md section 3). Last, with a
+    default, so that configurations saved before it existed still load."""
 
     def to_json(self) -> dict:
         return dataclasses.asdict(self)
@@ -134,7 +137,7 @@ def resolve_config(env: str, method: str = "dgcrl", seed: int = 6, **overrides) 
         beta_schedule="paper", noise_schedule="constant",
         exploration_noise=preset.exploration_noise, delta_h=preset.delta_h,
         batch_size=preset.batch_size, buffer_size=preset.buffer_size, demos=None,
-        demo_fraction=1.0, backend="numpy", device="cpu",
+        demo_fraction=1.0, backend="numpy", device="cpu", curriculum="released-code",
     )
     unknown = overrides.keys() - values.keys()
     if unknown:
@@ -200,7 +203,7 @@ def curriculum_config(config: RunConfig) -> CurriculumConfig:
         episodes=config.episodes, delta_h=config.delta_h, batch_size=config.batch_size,
         exploration_noise=config.exploration_noise, noise_schedule=config.noise_schedule,
         beta_schedule=config.beta_schedule, reset=config.reset,
-        use_demonstrations=config.method == "dgcrl")
+        use_demonstrations=config.method == "dgcrl", curriculum=config.curriculum)
 
 
 def make_env(env: str) -> gym.Env:

@@ -1,5 +1,20 @@
 """DGCRL's curriculum, written to mirror the paper's Algorithm 1 line by line.
 
+Algorithm 1's lines: 1 input; 2 for each task; 3 select the best demonstration; 4 set its return
+as r_thr; 5 h = H; 6 while h >= 0; 7 mixed policy; 8 roll out; 9 train; 10 evaluate from one
+rollout; 11 if r > r_thr; 12 add the demonstration; 13 h <- h - Delta_h. The comments below
+carry these numbers. Two readings of lines 5-13 (SPEC.md section 3, "Two readings"):
+
+- ``released-code`` (default): h starts at the guide's length; two tests, the beta-softened
+  rollback test r >= beta_t r_thr (h <- max(h - Delta_h, 0)) and the strict test r > r_thr for
+  adding, which also makes the rollout the guide and its return r_thr.
+- ``paper``: Algorithm 1 as printed, with the paper's text on beta: h starts at H; one test
+  r > beta_t r_thr guards adding the rollout and then h <- max(h - Delta_h, 0); the guide and
+  r_thr stay fixed for the task.
+
+Both run the task's E episodes (table A.1's budget) in place of ``while h >= 0``: once h is 0
+the mixed policy is TD3 alone, and line 11 keeps adding the rollouts that pass it.
+
 The loop sees a Gymnasium environment with ``set_task``, a :class:`~dgcrl_ref.learner.Learner`,
 a replay buffer and a :class:`~dgcrl_ref.repository.Repository`; it does not know which backend
 or environment they are. With ``use_demonstrations=False`` the same loop is the Naive
@@ -12,11 +27,13 @@ from typing import Callable
 
 import numpy as np
 
-from dgcrl_ref import schedule
+from dgcrl_ref import schedule, trace
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import Episode, run_episode
 
 RESETS = ("both", "actor", "critic", "none")
+CURRICULA = ("released-code", "paper")
+"""The two readings of Algorithm 1 (module docstring)."""
 
 
 @dataclass(frozen=True)
@@ -39,12 +56,16 @@ class CurriculumConfig:
     """Learner reset at each new task: "both" (paper), "actor", "critic" or "none"."""
     use_demonstrations: bool = True
     """False runs the same loop without any guide or repository (Naive, Reference)."""
+    curriculum: str = "released-code"
+    """The reading of Algorithm 1: "released-code" or "paper" (module docstring)."""
 
     def __post_init__(self) -> None:
         if self.episodes <= 0 or self.batch_size <= 0 or self.delta_h < 0:
             raise ValueError("episodes and batch_size must be positive and delta_h non-negative")
         if self.reset not in RESETS:
             raise ValueError(f"unknown reset strategy {self.reset!r}; choose from {RESETS}")
+        if self.curriculum not in CURRICULA:
+            raise ValueError(f"unknown curriculum {self.curriculum!r}; choose from {CURRICULA}")
         schedule.beta(0, self.episodes, -1.0, self.beta_schedule)  # validates the names
         schedule.exploration_noise(0, self.episodes, self.exploration_noise, self.noise_schedule)
 
@@ -53,18 +74,29 @@ class CurriculumConfig:
 class TaskRecord:
     """What happened on one task."""
 
-    curve: np.ndarray
-    """p_i per episode: return of the noiseless mixed-policy evaluation (step 4b)."""
-    horizons: np.ndarray
-    """Guide horizon h used in each episode's rollout (step 4a)."""
+    trace: dict[str, np.ndarray]
+    """Per-episode trace, shape (E,) per field of :data:`dgcrl_ref.trace.FIELDS`."""
     initial_threshold: float
     """r_thr right after guide selection (nan without demonstrations)."""
-    added: int
-    """Demonstrations this task added to the repository (self-evolution, step 4d)."""
+
+    @property
+    def curve(self) -> np.ndarray:
+        """p_i per episode: the return of the noiseless evaluation rollout (line 10)."""
+        return self.trace["learning_curves"]
+
+    @property
+    def horizons(self) -> np.ndarray:
+        """Guide horizon h of each episode's rollouts (lines 7-8)."""
+        return self.trace["horizons"]
+
+    @property
+    def added(self) -> int:
+        """Demonstrations this task added to the repository (line 12)."""
+        return int(self.trace["added"].sum())
 
 
 def reset_learner(learner, buffer, strategy: str) -> None:
-    """Step 1: re-initialise per strategy; any reset also clears the replay buffer (SPEC.md)."""
+    """Re-initialise per strategy; any reset also clears the replay buffer (SPEC.md section 3)."""
     if strategy == "none":
         return
     learner.reset(actor=strategy in ("both", "actor"), critic=strategy in ("both", "critic"))
@@ -72,60 +104,73 @@ def reset_learner(learner, buffer, strategy: str) -> None:
 
 
 def training_episode(env, learner, buffer, rng: np.random.Generator, batch_size: int,
-                     sigma: float, guide: np.ndarray | None = None, h: int = 0) -> Episode:
-    """Step 4a: roll out the mixed policy with exploration noise sigma after the guide prefix;
+                     sigma: float, guide: np.ndarray | None = None, h: int = 0,
+                     stats: trace.UpdateStats | None = None) -> Episode:
+    """Lines 7-9: roll out the mixed policy with exploration noise sigma after the guide prefix;
     store every transition (guide steps too) and do one TD3 update per environment step once
-    the buffer holds a batch."""
+    the buffer holds a batch. ``stats`` collects the updates' losses."""
 
     def store_and_update(s, a, r, s2, terminated):
         buffer.add(s, a, r, s2, terminated)
         if len(buffer) >= batch_size:
-            learner.update(buffer.sample(batch_size, rng))
+            losses = learner.update(buffer.sample(batch_size, rng))
+            if stats is not None:
+                stats.add(losses)
 
     return run_episode(env, lambda s: learner.act(s, noise_std=sigma), guide, h, store_and_update)
 
 
 def learn_task(i: int, env, learner, buffer, repository: Repository | None,
                config: CurriculumConfig, rng: np.random.Generator,
-               on_episode: Callable[[int, int, float], None] | None = None) -> TaskRecord:
-    """Algorithm 1 for task M_i (the environment's current task).
+               on_episode: Callable[[int, dict], None] | None = None) -> TaskRecord:
+    """Algorithm 1 for task M_i (line 2: the environment's current task).
 
     ``rng`` draws the replay minibatches; the learner draws its own noise from ``learner.rng``.
-    ``on_episode(episode, h, r)`` is told after every episode (progress display).
+    ``on_episode(episode, row)`` is told after every episode, with that episode's trace row.
     """
     E = config.episodes
-    reset_learner(learner, buffer, config.reset)                      # 1: reset learner
-    guide, r_thr, h = None, -np.inf, 0
+    reset_learner(learner, buffer, config.reset)                      # (reset strategy)
+    guide, guide_index, r_thr, h = None, -1, -np.inf, 0
     if config.use_demonstrations:
-        selection = repository.select(env, learner.act)              # 2: pi_g,i = argmax return
-        guide = repository[selection.index].actions
-        r_thr = selection.threshold                                   #    r_thr,i = its return
-        h = len(guide)                                                # 3: h = |pi_g,i|
+        selection = repository.select(env, learner.act)              # 3: pi_g,i = argmax return
+        guide_index = selection.index
+        guide = repository[guide_index].actions
+        r_thr = selection.threshold                                   # 4: r_thr,i = its return
+        h = repository.horizon if config.curriculum == "paper" else len(guide)  # 5: h = H
     initial_threshold = r_thr if config.use_demonstrations else np.nan
-    curve, horizons, added = np.zeros(E), np.zeros(E, dtype=np.int64), 0
+    rows = trace.empty(E)
 
-    for e in range(E):                                                # 4: for each episode
+    for e in range(E):                                                # 6: the task's E episodes
         sigma = schedule.exploration_noise(e, E, config.exploration_noise, config.noise_schedule)
-        horizons[e] = h
-        training_episode(env, learner, buffer, rng, config.batch_size, sigma, guide, h)  # 4a
-        evaluation: Episode = run_episode(env, learner.act, guide, h)  # 4b: noiseless eval
-        r = curve[e] = evaluation.ret
-        if guide is not None:
-            beta_t = schedule.beta(e, E, r_thr, config.beta_schedule)  # 5: beta_t
-            if schedule.passes_rollback_test(r, r_thr, beta_t):       # 4c: r >= beta_t r_thr
-                h = schedule.rolled_back(h, config.delta_h)           #     h <- max(h - dh, 0)
-            if schedule.beats_threshold(r, r_thr):                    # 4d: r > r_thr
-                repository.add(evaluation.actions, "task", i, e, r)   #     self-evolution
-                guide, r_thr = evaluation.actions, r                  #     new guide, threshold
-                h = schedule.horizon_for_new_guide(h, len(guide))     #     h <- min(h, L)
-                added += 1
+        row = {"horizons": h, "guide_index": guide_index,
+               "guide_length": 0 if guide is None else len(guide)}
+        stats = trace.UpdateStats()
+        train = training_episode(env, learner, buffer, rng, config.batch_size, sigma,
+                                 guide, h, stats)                     # 7-9: mixed policy, train
+        evaluation: Episode = run_episode(env, learner.act, guide, h)  # 10: evaluate one rollout
+        r = evaluation.ret
+        row.update(stats.means(), learning_curves=r, train_returns=train.ret,
+                   train_lengths=len(train.actions), eval_lengths=len(evaluation.actions))
+        if guide is not None:                                        # 11: the test(s) on r
+            beta_t = schedule.beta(e, E, r_thr, config.beta_schedule)
+            decision = schedule.decide(config.curriculum, r, r_thr, h, beta_t, config.delta_h,
+                                       len(evaluation.actions))
+            if decision.added:
+                repository.add(evaluation.actions, "task", i, e, r)   # 12: add the rollout
+            if decision.new_guide:
+                guide, guide_index = evaluation.actions, len(repository) - 1
+            row.update(thresholds=r_thr, betas=beta_t, rolled_back=decision.rolled_back,
+                       added=decision.added)
+            h, r_thr = decision.h, decision.threshold                 # 13: h <- h - Delta_h
+        for name, value in row.items():
+            rows[name][e] = value
         if on_episode is not None:
-            on_episode(e, int(horizons[e]), r)
-    return TaskRecord(curve, horizons, float(initial_threshold), added)
+            on_episode(e, {name: rows[name][e] for name in rows})
+    return TaskRecord(rows, float(initial_threshold))
 
 
 def evaluate_agent(env, learner_act, repository: Repository | None) -> float:
-    """p_i: what the agent achieves when it meets the env's current task (method page 5).
+    """p_i: what the agent achieves when it meets the env's current task (SPEC.md section 4).
 
     With a repository: the best demonstration, then the policy (the selection return). Without
     one (Naive, Reference): the deterministic policy alone.

@@ -84,7 +84,8 @@ class Learner(Protocol):
         """One TD3 update (critic step, and actor + targets every ``policy_delay`` calls).
 
         ``smoothing_noise``: standard normal draws of shape (B, act_dim) for target policy
-        smoothing; drawn from ``rng`` when None. Returns losses as floats.
+        smoothing; drawn from ``rng`` when None. Returns floats: ``critic_loss``, ``q1_mean``
+        (batch mean of Q1(s, a) before the step) and, on delayed steps, ``actor_loss``.
         """
 
     def reset(self, actor: bool = True, critic: bool = True) -> None:

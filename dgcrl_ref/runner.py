@@ -4,8 +4,10 @@ A run directory holds::
 
     config.json      the resolved configuration (dgcrl_ref.config.RunConfig)
     tasks.npz        the task sequence ("tasks", shape (N, task_dim))
-    results.npz      learning_curves (N, E), horizons (N, E), p_end_of_task (N,), p_final (N,),
-                     initial_thresholds (N,), demonstrations_added (N,)
+    results.npz      the per-episode trace (N, E) per field of dgcrl_ref.trace.FIELDS
+                     (learning_curves, horizons, thresholds, betas, rolled_back, added, ...),
+                     p_end_of_task (N,), p_final (N,), initial_thresholds (N,)
+    progress.csv     the same trace, one row per episode, written as the run goes
     summary.json     average performance, forgetting, wall time, machine, library versions
     repository/      the final demonstration repository (methods that keep one)
     checkpoint/      the latest per-task checkpoint (kept, so a finished run can be inspected)
@@ -18,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dgcrl_ref import checkpoint, metrics
+from dgcrl_ref import checkpoint, metrics, trace
 from dgcrl_ref.config import (
     LEARNING_METHODS,
     REPOSITORY_METHODS,
@@ -29,6 +31,7 @@ from dgcrl_ref.config import (
     make_env,
 )
 from dgcrl_ref.curriculum import TaskRecord, evaluate_agent, learn_task
+from dgcrl_ref.episode_log import EpisodeLog
 from dgcrl_ref.io import load_json, load_npz, save_json, save_npz, unwritable_reason
 from dgcrl_ref.learner import action_bound, make_learner
 from dgcrl_ref.presets import get_preset
@@ -104,13 +107,8 @@ class _Run:
             self.repository = (repo if config.demo_fraction == 1.0 else
                                repo.subsample(config.demo_fraction, np.random.default_rng(subsample_seq)))
         N, E = config.tasks, config.episodes
-        self.arrays = {
-            "learning_curves": np.full((N, E), np.nan),
-            "horizons": np.zeros((N, E), dtype=np.int64),
-            "p_end_of_task": np.full(N, np.nan),
-            "initial_thresholds": np.full(N, np.nan),
-            "demonstrations_added": np.zeros(N, dtype=np.int64),
-        }
+        self.arrays = {**trace.empty(N, E), "p_end_of_task": np.full(N, np.nan),
+                       "initial_thresholds": np.full(N, np.nan)}
         self.tasks_done, self.elapsed = 0, 0.0
 
     @property
@@ -155,21 +153,28 @@ class _Run:
 
     # --- the protocol ----------------------------------------------------------------------------
 
-    def run_task(self, i: int, progress: Progress) -> TaskRecord:
+    def run_task(self, i: int, progress: Progress, log: EpisodeLog) -> TaskRecord:
         c = self.config
         self.env.unwrapped.set_task(self.tasks[i])
 
-        def on_episode(e: int, h: int, r: float) -> None:
-            progress.episode(c.seed, i, c.tasks, e, c.episodes, h, r)
+        def on_episode(e: int, row: dict) -> None:
+            log.episode(i, e, row)
+            progress.episode(c.seed, i, c.tasks, e, c.episodes, row["horizons"], row["learning_curves"])
 
         if self.learner is not None:
             return learn_task(i, self.env, self.learner, self.buffer, self.repository,
                               curriculum_config(c), self.batch_rng, on_episode)
-        # ITR / ETR: no learning, so every episode's evaluation is the selection's return.
-        r = self.repository.select(self.env, self.act).threshold
+        # ITR / ETR: no learning, so every episode executes the same best demonstration in full.
+        selection = self.repository.select(self.env, self.act)
+        rows = trace.empty(c.episodes)
+        length = self.repository[selection.index].length
         for e in range(c.episodes):
-            on_episode(e, 0, r)
-        return TaskRecord(np.full(c.episodes, r), np.zeros(c.episodes, dtype=np.int64), r, 0)
+            row = {"learning_curves": selection.threshold, "horizons": length,
+                   "guide_index": selection.index, "guide_length": length}
+            for name, value in row.items():
+                rows[name][e] = value
+            on_episode(e, {name: rows[name][e] for name in rows})
+        return TaskRecord(rows, selection.threshold)
 
     def evaluate(self, i: int) -> float:
         """p_i with the current policy and repository (SPEC.md section 4)."""
@@ -177,37 +182,49 @@ class _Run:
         return evaluate_agent(self.env, self.act, self.repository)
 
 
-def run(config: RunConfig, run_dir: Path, resume: bool = False,
-        progress: Progress | None = None, command: str = "") -> dict:
-    """Run (or continue) one seed of one method; returns the summary written to summary.json."""
+def run(config: RunConfig, run_dir: Path, resume: bool = False, progress: Progress | None = None,
+        command: str = "", tensorboard: Path | None = None) -> dict:
+    """Run (or continue) one seed of one method; returns the summary written to summary.json.
+
+    ``tensorboard``: a folder for TensorBoard scalars of the trace (needs tensorboardX).
+    """
     run_dir = Path(run_dir)
     check_run_dir(config, run_dir, resume)
     if is_complete(run_dir):
         return load_json(run_dir / "summary.json")
     state = _Run(config, run_dir)
     progress = progress or Progress(config.tasks * config.episodes, enabled=False)
+    log = EpisodeLog(run_dir, tensorboard, config.episodes)
     run_dir.mkdir(parents=True, exist_ok=True)
     save_json(run_dir / "config.json", config.to_json())
     save_npz(run_dir / "tasks.npz", {"tasks": state.tasks})
     if resume and state.restore_checkpoint():
         progress.skip(state.tasks_done * config.episodes)
         progress.message(f"[{config.method} seed {config.seed}] resumed after task {state.tasks_done}")
-    for i in range(state.tasks_done, config.tasks):
-        started = time.monotonic()
-        record = state.run_task(i, progress)
-        state.arrays["learning_curves"][i] = record.curve
-        state.arrays["horizons"][i] = record.horizons
-        state.arrays["initial_thresholds"][i] = record.initial_threshold
-        state.arrays["demonstrations_added"][i] = record.added
-        state.arrays["p_end_of_task"][i] = state.evaluate(i)
-        state.tasks_done = i + 1
-        state.elapsed += time.monotonic() - started
-        state.save_checkpoint()
-        progress.message(
-            f"[{config.method} seed {config.seed}] task {i + 1}/{config.tasks}: "
-            f"last return {record.curve[-1]:.3f}, p_i {state.arrays['p_end_of_task'][i]:.3f}"
-            + (f", repository {len(state.repository)}" if state.repository is not None else ""))
+    log.start(state.arrays, state.tasks_done)
+    try:
+        for i in range(state.tasks_done, config.tasks):
+            _run_task(state, i, progress, log)
+    finally:
+        log.close()
     return _finish(state, command)
+
+
+def _run_task(state: _Run, i: int, progress: Progress, log: EpisodeLog) -> None:
+    """Task i: Algorithm 1 (or ITR/ETR), p_i(i Delta), then the checkpoint."""
+    started, c = time.monotonic(), state.config
+    record = state.run_task(i, progress, log)
+    for name, values in record.trace.items():
+        state.arrays[name][i] = values
+    state.arrays["initial_thresholds"][i] = record.initial_threshold
+    state.arrays["p_end_of_task"][i] = state.evaluate(i)
+    state.tasks_done = i + 1
+    state.elapsed += time.monotonic() - started
+    state.save_checkpoint()
+    progress.message(
+        f"[{c.method} seed {c.seed}] task {i + 1}/{c.tasks}: "
+        f"last return {record.curve[-1]:.3f}, p_i {state.arrays['p_end_of_task'][i]:.3f}"
+        + (f", repository {len(state.repository)}" if state.repository is not None else ""))
 
 
 def _finish(state: _Run, command: str) -> dict:

@@ -1,9 +1,11 @@
-"""The curriculum's decisions as small pure functions (paper Algorithm 1, method page section 4).
+"""The curriculum's decisions as small pure functions (paper Algorithm 1; SPEC.md section 3).
 
 Everything the curriculum decides from numbers alone lives here, so each rule can be read next
 to the line of Algorithm 1 it implements and tested with Hypothesis in isolation.
 """
 from __future__ import annotations
+
+from typing import NamedTuple
 
 BETA_SCHEDULES = ("paper", "fixed")
 NOISE_SCHEDULES = ("constant", "schedule")
@@ -74,3 +76,39 @@ def exploration_noise(episode: int, episodes: int, sigma: float, schedule: str =
         raise ValueError(f"unknown noise schedule {schedule!r}; choose from {NOISE_SCHEDULES}")
     progress = episode / (episodes - 1) if episodes > 1 else 1.0
     return NOISE_SCHEDULE_START + (NOISE_SCHEDULE_END - NOISE_SCHEDULE_START) * progress
+
+
+class Decision(NamedTuple):
+    """What line 11 decides after one episode, and the state it leaves for the next."""
+
+    rolled_back: bool
+    """h shrank: h <- max(h - Delta_h, 0) (line 13)."""
+    added: bool
+    """The evaluation rollout joins the repository (line 12)."""
+    h: int
+    """The guide horizon of the next episode."""
+    threshold: float
+    """r_thr of the next episode."""
+    new_guide: bool
+    """The rollout becomes the guide (released-code reading only)."""
+
+
+def decide(curriculum: str, r: float, threshold: float, h: int, beta_t: float, delta_h: int,
+           rollout_length: int) -> Decision:
+    """Line 11 and what follows, under either reading of Algorithm 1 (SPEC.md section 3).
+
+    ``paper``: one test r > beta_t r_thr; if it passes, add the rollout, then h <- max(h - Delta_h,
+    0); the guide and r_thr stay. ``released-code``: the rollback test r >= beta_t r_thr shrinks
+    h; the strict test r > r_thr adds the rollout, which becomes the guide with r_thr <- r and
+    h <- min(h, L), L the rollout's length.
+    """
+    if curriculum == "paper":
+        passed = r > beta_t * threshold
+        return Decision(passed, passed, rolled_back(h, delta_h) if passed else h, threshold, False)
+    if curriculum != "released-code":
+        raise ValueError(f"unknown curriculum {curriculum!r}; choose from ('released-code', 'paper')")
+    rolled = passes_rollback_test(r, threshold, beta_t)
+    h = rolled_back(h, delta_h) if rolled else h
+    if beats_threshold(r, threshold):
+        return Decision(rolled, True, horizon_for_new_guide(h, rollout_length), r, True)
+    return Decision(rolled, False, h, threshold, False)

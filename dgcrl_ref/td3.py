@@ -171,7 +171,8 @@ class NumpyTD3:
     def update(self, batch: Batch, smoothing_noise: np.ndarray | None = None) -> dict[str, float]:
         """One TD3 update (module docstring, steps 1-5).
 
-        Returns ``critic_loss`` (L_Q) and, on delayed steps, ``actor_loss`` (L_pi).
+        Returns ``critic_loss`` (L_Q), ``q1_mean`` (the batch mean of Q1(s, a) before the step)
+        and, on delayed steps, ``actor_loss`` (L_pi).
         """
         B = len(batch.reward)
         w = self._load_batch(batch)
@@ -180,7 +181,8 @@ class NumpyTD3:
             raise ValueError(f"smoothing_noise must have shape {(B, self.act_dim)}, got {eps.shape}")
         self._target_action(w, eps)
         self._critic_target(w)
-        losses = {"critic_loss": self._critic_step(w)}
+        critic_loss, q1_mean = self._critic_step(w)
+        losses = {"critic_loss": critic_loss, "q1_mean": q1_mean}
         self.update_counter += 1
         if self.update_counter % self.config.policy_delay == 0:
             losses["actor_loss"] = self._actor_step(w)
@@ -220,17 +222,20 @@ class NumpyTD3:
         w.y *= w.discount
         w.y += w.reward
 
-    def _critic_step(self, w: _UpdateWork) -> float:
-        """Step 4: Adam step on L_Q. dL/dQk = 2 (Qk - y) / B (as torch's mse_loss backward)."""
+    def _critic_step(self, w: _UpdateWork) -> tuple[float, float]:
+        """Step 4: Adam step on L_Q. dL/dQk = 2 (Qk - y) / B (as torch's mse_loss backward).
+        Returns (L_Q, mean Q1(s, a)), both before the step."""
         B, td = len(w.y), w.td
-        np.subtract(self.critics.forward(w.sa), w.y, out=td)
+        q = self.critics.forward(w.sa)  # (2, B, 1)
+        q1_mean = float(q[0].mean())
+        np.subtract(q, w.y, out=td)
         loss = 0.0
         for k in (0, 1):
             loss += float(np.dot(td[k, :, 0], td[k, :, 0])) / B
         td *= 2.0 / B
         self.critics.backward(td)
         self.critic_optimizer.step()
-        return loss
+        return loss, q1_mean
 
     def _actor_step(self, w: _UpdateWork) -> float:
         """Step 5: Adam step on L_pi = -mean Q1(s, pi(s)); dL/da = dQ1/da through Q1's input."""

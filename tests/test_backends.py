@@ -46,6 +46,8 @@ def run_pair(config, updates, seed=0):
     for batch, eps in batches(seed + 2, updates):
         l1, l2 = ours.update(batch, eps), theirs.update(batch, eps)
         assert l1.keys() == l2.keys()
+        if config.dtype == "float64":  # the losses and mean Q1 the trace records agree too
+            np.testing.assert_allclose(list(l1.values()), list(l2.values()), rtol=1e-9, atol=1e-9)
     return ours.state_dict(), theirs.state_dict()
 
 

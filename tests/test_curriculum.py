@@ -5,6 +5,7 @@ from fakes import LinearLearner, make_point_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from dgcrl_ref import schedule
 from dgcrl_ref.curriculum import CurriculumConfig, learn_task, reset_learner
 from dgcrl_ref.replay import ReplayBuffer
 from dgcrl_ref.repository import Repository
@@ -147,3 +148,64 @@ def test_a_guide_replayed_unchanged_never_joins(batched):
                         np.random.default_rng(0))
     assert record.added == 0 and len(repo) == 6
     assert np.all(record.curve == record.initial_threshold)
+
+
+# --------------------------------------------------------------------------- the two readings
+
+#: A hand-written task: guide of length 8 in an environment of horizon 10, r_thr = -10,
+#: Delta_h = 3, E = 4 episodes with beta_schedule "paper" (r_thr < 0: beta_t = 1.3, 1.2, 1.1, 1.0)
+#: and these evaluation returns, each from a rollout of 10 steps.
+RETURNS = [-12.0, -9.0, -11.5, -8.0]
+#: Worked by hand, one row per episode: (h used, r_thr before, rolled back, added).
+RELEASED_CODE = [
+    (8, -10.0, True, False),   # -12 >= 1.3 * -10 = -13: h 8 -> 5; -12 > -10? no
+    (5, -10.0, True, True),    # -9 >= -12: h -> 2; -9 > -10: added, r_thr -> -9, h = min(2, 10)
+    (2, -9.0, False, False),   # -11.5 >= 1.1 * -9 = -9.9? no; -11.5 > -9? no
+    (2, -9.0, True, True),     # -8 >= -9: h -> max(-1, 0) = 0; -8 > -9: added, r_thr -> -8
+]
+PAPER = [
+    (10, -10.0, True, True),   # h starts at H = 10; -12 > 1.3 * -10 = -13: added, h -> 7
+    (7, -10.0, True, True),    # -9 > -12: added, h -> 4 (r_thr stays -10)
+    (4, -10.0, False, False),  # -11.5 > 1.1 * -10 = -11? no: h stays 4
+    (4, -10.0, True, True),    # -8 > -10: added, h -> 1
+]
+
+
+@pytest.mark.parametrize("curriculum,table,h_start", [("released-code", RELEASED_CODE, 8),
+                                                      ("paper", PAPER, 10)])
+def test_both_readings_decide_as_worked_by_hand(curriculum, table, h_start):
+    h, threshold = h_start, -10.0
+    for e, (r, (h_used, thr_before, rolled, added)) in enumerate(zip(RETURNS, table)):
+        assert (h, threshold) == (h_used, thr_before)
+        beta_t = schedule.beta(e, len(RETURNS), threshold, "paper")
+        decision = schedule.decide(curriculum, r, threshold, h, beta_t, delta_h=3, rollout_length=10)
+        assert (decision.rolled_back, decision.added) == (rolled, added)
+        h, threshold = decision.h, decision.threshold
+    assert (h, threshold) == ((0, -8.0) if curriculum == "released-code" else (1, -10.0))
+
+
+@settings(max_examples=25)
+@given(st.integers(0, 10**6), st.sampled_from(["released-code", "paper"]), st.integers(0, 4))
+def test_the_trace_replays_every_decision(seed, curriculum, delta_h):
+    """A reader of one task's trace can redo every decision: each row's r, r_thr and beta_t
+    give its outcomes through schedule.decide, and the next row's h and r_thr."""
+    rng = np.random.default_rng(seed)
+    env = make_point_env(HORIZON)
+    env.unwrapped.set_task(rng.uniform(-1, 1, 2))
+    repo = random_repository(rng, 4)
+    config = CurriculumConfig(episodes=8, delta_h=delta_h, batch_size=8, exploration_noise=0.3,
+                              curriculum=curriculum)
+    record = learn_task(0, env, LinearLearner(2, 2, 1.0, rng=np.random.default_rng(seed)),
+                        ReplayBuffer(2, 2, 10_000), repo, config, np.random.default_rng(seed + 1))
+    t = record.trace
+    assert t["horizons"][0] == (HORIZON if curriculum == "paper" else t["guide_length"][0])
+    for e in range(config.episodes):
+        assert t["betas"][e] == schedule.beta(e, config.episodes, t["thresholds"][e], "paper")
+        decision = schedule.decide(curriculum, t["learning_curves"][e], t["thresholds"][e],
+                                   t["horizons"][e], t["betas"][e], delta_h, t["eval_lengths"][e])
+        assert (decision.rolled_back, decision.added) == (t["rolled_back"][e], t["added"][e])
+        if e + 1 < config.episodes:
+            assert (decision.h, decision.threshold) == (t["horizons"][e + 1], t["thresholds"][e + 1])
+    if curriculum == "paper":  # the guide and r_thr stay fixed for the task
+        assert len(set(t["guide_index"])) == 1 and len(set(t["thresholds"])) == 1
+    assert len(repo) == 4 + t["added"].sum()

@@ -37,7 +37,7 @@ def test_every_method_runs_on_every_version(tmp_path, demos, version, method):
         assert summary["forgetting"] == 0
     if method == "dgcrl":
         repo = Repository.load(tmp_path / "run" / "repository")
-        assert len(repo) == len(Repository.load(demos / f"v{version}")) + res["demonstrations_added"].sum()
+        assert len(repo) == len(Repository.load(demos / f"v{version}")) + res["added"].sum()
 
 
 @pytest.mark.parametrize("version", [1, 2, 3])

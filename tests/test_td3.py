@@ -66,14 +66,14 @@ def test_targets_and_actor_change_only_on_delay_steps():
     agent, rng = make(), np.random.default_rng(1)
     before = agent.get_params()
     losses = agent.update(random_batch(rng))
-    assert set(losses) == {"critic_loss"}
+    assert set(losses) == {"critic_loss", "q1_mean"}
     after = agent.get_params()
     for k in before:
         changed = not np.array_equal(before[k], after[k])
         # Every online critic parameter moves (Adam's first step is +-lr where g != 0).
         assert changed == k.startswith(("critic1.", "critic2.")), k
     losses = agent.update(random_batch(rng))
-    assert set(losses) == {"critic_loss", "actor_loss"}
+    assert set(losses) == {"critic_loss", "q1_mean", "actor_loss"}
     final = agent.get_params()
     assert all(not np.array_equal(after[k], final[k]) for k in final if not k.startswith("critic"))
     assert all(not np.array_equal(after[k], final[k]) for k in final if "_target" in k)

@@ -138,11 +138,13 @@ class TorchTD3:
             s2a2 = torch.cat([s2, a2], dim=1)
             y = r + cfg.gamma * (1 - d) * torch.min(self.critic1_target(s2a2), self.critic2_target(s2a2))
         sa = torch.cat([s, a], dim=1)
-        critic_loss = nn.functional.mse_loss(self.critic1(sa), y) + nn.functional.mse_loss(self.critic2(sa), y)
+        q1 = self.critic1(sa)
+        critic_loss = nn.functional.mse_loss(q1, y) + nn.functional.mse_loss(self.critic2(sa), y)
         self.critic_optimizer.zero_grad(set_to_none=True)
         critic_loss.backward()
         self.critic_optimizer.step()
-        losses = {"critic_loss": critic_loss.item()}
+        loss, q1_mean = torch.stack([critic_loss.detach(), q1.detach().mean()]).tolist()  # one sync
+        losses = {"critic_loss": loss, "q1_mean": q1_mean}
         self.update_counter += 1
         if self.update_counter % cfg.policy_delay == 0:
             actor_loss = -self.critic1(torch.cat([s, self.actor(s)], dim=1)).mean()
