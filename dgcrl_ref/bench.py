@@ -49,7 +49,7 @@ from dgcrl_ref import commandline
 from dgcrl_ref.presets import get_preset
 
 PRESETS = {
-    # obs/act sizes: method page section 2; batch: section 7 (released code).
+    # obs/act sizes: SPEC.md section 1; batch: SPEC.md section 2, Hyperparameters (released code).
     "navigation": {"obs": 2, "act": 2, "batch": 128},
     "hopper": {"obs": 11, "act": 3, "batch": 16},
     "half-cheetah": {"obs": 17, "act": 6, "batch": 16},
@@ -338,7 +338,8 @@ def _split_table(results: list[dict]) -> list[str]:
 
 def _parser() -> commandline.ArgumentParser:
     parser = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n")[0])
-    parser.add_argument("what", choices=["td3", "td3-worker"])
+    parser.add_argument("what", choices=["td3", "sweep", "td3-worker"],
+                        help="td3: the TD3 update; sweep: parallel sweep throughput (dgcrl_ref.sweep.bench)")
     parser.add_argument("--preset", choices=sorted(PRESETS), default="navigation")
     parser.add_argument("--threads", type=commandline.positive_int, nargs="+", default=[1, 2])
     parser.add_argument("--seconds", type=commandline.positive_float, default=10.0,
@@ -351,6 +352,8 @@ def _parser() -> commandline.ArgumentParser:
     parser.add_argument("--no-layer-norm", dest="layer_norm", action="store_false")
     parser.add_argument("--repeats", type=commandline.positive_int, default=3,
                         help="alternating runs of each part")
+    parser.add_argument("--points", type=commandline.positive_int, default=4,
+                        help="sweep: points of the throughput grid (default 4)")
     parser.add_argument("--part", choices=["numpy", "torch", "matmul", "optimizer", "rollout"], help=argparse.SUPPRESS)
     return parser
 
@@ -362,6 +365,10 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
+    if args.what == "sweep":
+        from dgcrl_ref.sweep import bench
+
+        return bench.main(points=args.points)
     for key, value in PRESETS[args.preset].items():
         if getattr(args, key) is None:
             setattr(args, key, value)

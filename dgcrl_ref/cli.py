@@ -1,26 +1,22 @@
-"""Command line: ``python -m dgcrl_ref ENV [options]``, ``... report``, ``... build-demos``.
+"""Command line: ``python -m dgcrl_ref ENV [options]``, ``... report``, ``... sweep``,
+``... build-demos``.
 
 Exit codes (:mod:`dgcrl_ref.errors`): 0 done; 2 bad input, with one message, before any work
 starts; 130 Ctrl-C, with the command that resumes the run; 1 a bug, with its traceback.
 """
 from __future__ import annotations
 
-import argparse
 import shlex
 import sys
 from pathlib import Path
 
 from dgcrl_ref import checkpoint
-from dgcrl_ref.commandline import (
-    ArgumentParser,
-    os_error_message,
-    positive_int,
-    run_command,
-    seed,
-)
+from dgcrl_ref.commandline import (ArgumentParser, fraction_or_path, os_error_message, positive_int,
+                                   run_command, seed)
 from dgcrl_ref.config import METHODS, RunConfig, RunError, resolve_config
 from dgcrl_ref.curriculum import CURRICULA
 from dgcrl_ref.episode_log import check_tensorboard
+from dgcrl_ref.initial_demos import SHIPPED_SETS
 from dgcrl_ref.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from dgcrl_ref.presets import PRESETS
 
@@ -29,23 +25,13 @@ QUICK = {"tasks": 3, "episodes": 10}
 """``--quick``: 3 tasks of 10 episodes, a smoke run of about a minute on 2 CPU cores."""
 
 
-def _demos(text: str) -> str | float:
-    """A fraction in (0, 1] of the shipped initial set, or a repository / run directory."""
-    try:
-        value = float(text)
-    except ValueError:
-        return text
-    if not 0 < value <= 1:
-        raise argparse.ArgumentTypeError(f"a demonstration fraction must be in (0, 1], got {text}")
-    return value
-
-
 def run_parser() -> ArgumentParser:
     p = ArgumentParser(
         prog=PROG,
         description="Run the paper's continual-learning protocol on one environment "
                     "(50 tasks, table A.1 hyperparameters). Other commands: "
-                    "'report RUN_DIR...' (tables and plots), 'build-demos ENV' (initial demonstrations).")
+                    "'report RUN_DIR...' (tables and plots), 'sweep ...' (many runs in parallel), "
+                    "'build-demos ENV' (initial demonstrations).")
     p.add_argument("env", choices=list(PRESETS), help="environment of the task sequence")
     p.add_argument("--method", default="dgcrl", choices=METHODS,
                    help="dgcrl (default); naive: one TD3 through all tasks; reference: TD3 from "
@@ -57,10 +43,11 @@ def run_parser() -> ArgumentParser:
     p.add_argument("--episodes", type=positive_int, help="episodes per task E (default: table A.1)")
     p.add_argument("--reset", choices=["both", "actor", "critic", "none"],
                    help="dgcrl's learner reset at each task (default both)")
-    p.add_argument("--demos", type=_demos,
-                   help="initial repository: a directory (a repository or a run directory "
-                        "holding repository/), or a fraction in (0,1] of the shipped set; "
-                        "for etr: the DGCRL run directory whose grown repository to execute")
+    p.add_argument("--demos", type=fraction_or_path,
+                   help="initial repository: a shipped set by name (default, paper-level), a "
+                        "directory (a repository or a run directory holding repository/), or a "
+                        "fraction in (0,1] of the default set; for etr: the DGCRL run directory "
+                        "whose grown repository to execute")
     p.add_argument("--beta", dest="beta_schedule", choices=["paper", "fixed"],
                    help="rollback threshold schedule: paper (1.3/0.7 to 1 at 75%%, default) or "
                         "fixed (1.2, released navigation code)")
@@ -102,6 +89,8 @@ def _configs(args) -> list[RunConfig]:
             overrides[key] = overrides[key] or value
     if isinstance(args.demos, float):
         overrides["demo_fraction"] = args.demos
+    elif args.demos in SHIPPED_SETS:
+        overrides["demos"] = None if args.demos == "default" else args.demos
     elif args.demos is not None:
         overrides["demos"] = str(Path(args.demos).resolve())
     if len(set(args.seeds)) != len(args.seeds):
@@ -174,6 +163,10 @@ def main(argv: list[str] | None = None) -> int:
         from dgcrl_ref import report
 
         return report.main(argv[1:])
+    if argv and argv[0] == "sweep":
+        from dgcrl_ref.sweep.cli import main as sweep_main
+
+        return sweep_main(argv[1:])
     if argv and argv[0] == "build-demos":
         from dgcrl_ref import initial_demos
 

@@ -55,6 +55,17 @@ def positive_float(text: str) -> float:
     return value
 
 
+def fraction_or_path(text: str) -> str | float:
+    """``--demos``: a fraction in (0, 1] of the shipped initial set, or a directory."""
+    try:
+        value = float(text)
+    except ValueError:
+        return text
+    if not 0 < value <= 1:
+        raise argparse.ArgumentTypeError(f"a demonstration fraction must be in (0, 1], got {text}")
+    return value
+
+
 def os_error_message(err: OSError) -> str:
     """One line for a failed file operation, naming the file and what the system said."""
     where = f"{err.filename}: " if err.filename else ""

@@ -14,7 +14,7 @@ import dgcrl_ref.envs  # noqa: F401  (registers the environments)
 from dgcrl_ref.curriculum import CurriculumConfig
 from dgcrl_ref.envs import HORIZON
 from dgcrl_ref.errors import UsageError
-from dgcrl_ref.initial_demos import shipped_demos_dir
+from dgcrl_ref.initial_demos import SHIPPED_SETS, shipped_demos_dir
 from dgcrl_ref.learner import TD3Config, check_device
 from dgcrl_ref.mlp import num_params
 from dgcrl_ref.presets import EVALUATION_TASK_SEED, get_preset
@@ -93,7 +93,8 @@ class RunConfig:
     buffer_size: int
     """Replay capacity in transitions (released code: 1e6 navigation, 4e5 MuJoCo)."""
     demos: str | None
-    """Initial repository directory (etr: the DGCRL run's); None: the set shipped for ``env``."""
+    """Initial repository: a directory (etr: the DGCRL run's), or the name of a set shipped for
+    ``env`` (``"paper-level"``); None: the default shipped set."""
     demo_fraction: float
     """Fraction of the initial repository kept (sensitivity study: 0.2, 0.6, 1.0)."""
     backend: str
@@ -131,6 +132,8 @@ def resolve_config(env: str, method: str = "dgcrl", seed: int = 6, **overrides) 
     overrides = {k: v for k, v in overrides.items() if v is not None}
     _refuse_ignored(method, overrides)
     td3_fields = {k: overrides.pop(k) for k in ("hidden", "dtype", "layer_norm") if k in overrides}
+    if "hidden" in td3_fields:  # any sequence (a JSON list too) names the same networks
+        td3_fields["hidden"] = tuple(td3_fields["hidden"])
     values = dict(
         env=env, method=method, seed=seed, tasks=50, episodes=preset.episodes,
         task_seed=EVALUATION_TASK_SEED, reset={"naive": "none"}.get(method, "both"),
@@ -180,7 +183,7 @@ def _validate(config: RunConfig) -> None:
         raise RunError(f"demonstration fraction must be in (0, 1], got {config.demo_fraction}")
     if config.method == "etr" and config.demos is None:
         raise RunError("etr executes a DGCRL-grown repository: pass --demos DGCRL_RUN_DIR")
-    if config.demos is not None and not Path(config.demos).exists():
+    if config.demos is not None and config.demos not in SHIPPED_SETS and not Path(config.demos).exists():
         raise RunError(f"demonstration repository {config.demos} does not exist")
     if config.method in LEARNING_METHODS:
         try:
@@ -226,7 +229,10 @@ def repository_dir(path: str | Path) -> Path:
 def load_initial_repository(config: RunConfig, env: gym.Env) -> Repository:
     """The run's starting repository (the shipped set, or ``config.demos``), checked against
     the environment; RunError naming the file for anything that does not fit."""
-    path = shipped_demos_dir(config.env) if config.demos is None else repository_dir(config.demos)
+    if config.demos is None or config.demos in SHIPPED_SETS:
+        path = shipped_demos_dir(config.env, config.demos or "default")
+    else:
+        path = repository_dir(config.demos)
     try:
         repo = Repository.load(path)
     except FileNotFoundError as err:

@@ -38,7 +38,7 @@ CURRICULA = ("released-code", "paper")
 
 @dataclass(frozen=True)
 class CurriculumConfig:
-    """What the curriculum needs to know about one experiment (method page sections 4 and 7)."""
+    """What the curriculum needs to know about one experiment (SPEC.md sections 2 and 3)."""
 
     episodes: int
     """E: episodes per task (table A.1: 100 navigation, 200 hopper, 500 ant / half-cheetah)."""

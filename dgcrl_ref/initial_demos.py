@@ -34,9 +34,18 @@ from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import run_episode
 
 
-def shipped_demos_dir(env: str) -> Path:
-    """Where the package keeps the initial demonstrations it ships for ``env``."""
-    return Path(str(files("dgcrl_ref") / "data" / "initial_demos" / env))
+SHIPPED_SETS = ("default", "paper-level")
+"""The initial sets the package ships per environment (SPEC.md section 3, "Initial
+demonstrations"): ``default`` (10 training episodes per default task) and ``paper-level`` (the
+budget whose ITR AP came closest to the paper's ITR row; results/README.md)."""
+
+
+def shipped_demos_dir(env: str, name: str = "default") -> Path:
+    """Where the package keeps its initial set ``name`` (:data:`SHIPPED_SETS`) for ``env``."""
+    if name not in SHIPPED_SETS:
+        raise ValueError(f"unknown shipped set {name!r}; choose from {', '.join(SHIPPED_SETS)}")
+    root = Path(str(files("dgcrl_ref") / "data" / "initial_demos"))
+    return root / env if name == "default" else root / name / env
 
 
 PROG = "python -m dgcrl_ref build-demos"
@@ -88,9 +97,10 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--backend", default="numpy", help="learner backend (default numpy)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--out", type=Path, help="output directory, new or empty (default demos/ENV)")
-    where.add_argument("--overwrite-shipped", action="store_true",
-                       help="maintainers only: replace the set shipped inside the package, which "
-                            "every later run that names no --demos starts from")
+    where.add_argument("--overwrite-shipped", nargs="?", const="default", choices=SHIPPED_SETS,
+                       metavar="SET", help="maintainers only: replace a set shipped inside the "
+                       "package (default: 'default', which every run that names no --demos "
+                       "starts from; or 'paper-level')")
     p.add_argument("--quiet", action="store_true")
     return p
 
@@ -98,7 +108,7 @@ def _parser() -> commandline.ArgumentParser:
 def _output_dir(args) -> Path:
     """Where the set goes: never the package's own data unless --overwrite-shipped says so."""
     if args.overwrite_shipped:
-        return shipped_demos_dir(args.env)
+        return shipped_demos_dir(args.env, args.overwrite_shipped)
     out = args.out or Path("demos") / args.env
     reason = unwritable_reason(out)
     if reason:

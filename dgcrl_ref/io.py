@@ -31,12 +31,14 @@ def _atomic_write(path: Path, write) -> None:
         raise
 
 
-def save_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
-    """Atomically save named arrays; object arrays are refused (they would need pickle)."""
+def save_npz(path: Path, arrays: dict[str, np.ndarray], compressed: bool = False) -> None:
+    """Atomically save named arrays (``compressed``: deflated, for files that are kept and
+    shared, such as results.npz); object arrays are refused (they would need pickle)."""
     for name, value in arrays.items():
         if np.asarray(value).dtype == object:
             raise TypeError(f"array {name!r} has dtype object, which .npz can only store pickled")
-    _atomic_write(Path(path), lambda f: np.savez(f, **arrays))
+    save = np.savez_compressed if compressed else np.savez
+    _atomic_write(Path(path), lambda f: save(f, **arrays))
 
 
 ZIP_MAGIC = (b"PK\x03\x04", b"PK\x05\x06")

@@ -31,7 +31,7 @@ class Batch(NamedTuple):
 
 @dataclass(frozen=True)
 class TD3Config:
-    """TD3 hyperparameters (Fujimoto et al. 2018; values per environment in method page section 7)."""
+    """TD3 hyperparameters (Fujimoto et al. 2018; values per environment in SPEC.md section 2, Hyperparameters)."""
 
     hidden: tuple[int, ...] = (400, 300)
     """Hidden layer widths of actor and both critics (paper table A.1)."""

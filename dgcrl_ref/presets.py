@@ -1,4 +1,4 @@
-"""Per-environment settings of the paper's experiments (method page section 7, table A.1).
+"""Per-environment settings of the paper's experiments (the paper's table A.1; SPEC.md section 2, Hyperparameters).
 
 Each CLI environment name maps to a Gymnasium id, a task sampler and the hyperparameters of
 table A.1, completed from the released code where the paper is silent (batch and buffer size).
@@ -16,7 +16,7 @@ EVALUATION_TASK_SEED = 0
 """Seed of the 50 evaluation tasks of every environment (our choice; tasks are saved per run)."""
 DEFAULT_TASK_SEED = 1
 """Seed of the K "default" tasks the initial demonstrations come from: never the evaluation
-tasks (method page 4, "Initial repository")."""
+tasks (SPEC.md section 3, "Initial demonstrations")."""
 
 
 def _navigation_tasks(version: int) -> Callable[[int, int], np.ndarray]:

@@ -5,7 +5,8 @@ import sys
 import time
 
 
-def _clock(seconds: float) -> str:
+def clock(seconds: float) -> str:
+    """h:mm:ss of a duration in seconds."""
     seconds = int(max(seconds, 0))
     return f"{seconds // 3600:d}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
 
@@ -47,7 +48,7 @@ class Progress:
         elapsed, eta = now - self.start, self.eta(now)
         line = (f"seed {seed} | task {task + 1}/{tasks} | episode {episode + 1}/{episodes} "
                 f"| h {h:3d} | return {ret:9.3f} | {100 * self.done / self.total:5.1f}% "
-                f"| elapsed {_clock(elapsed)} | ETA {_clock(eta)}")
+                f"| elapsed {clock(elapsed)} | ETA {clock(eta)}")
         self.stream.write("\r" + line.ljust(110))
         self.stream.flush()
 

@@ -9,7 +9,7 @@ from dgcrl_ref.learner import Batch
 class ReplayBuffer:
     """Stores (s, a, r, s', terminated); when full, the oldest transition is overwritten.
 
-    Buffer sizes per environment: method page section 7 (1e6 navigation, 4e5 MuJoCo, from the
+    Buffer sizes per environment: SPEC.md section 2, Hyperparameters (1e6 navigation, 4e5 MuJoCo, from the
     released code).
     """
 

@@ -1,4 +1,4 @@
-"""The external, self-evolving demonstration repository (paper section 4, method page 4).
+"""The external, self-evolving demonstration repository (paper section 4; SPEC.md section 3).
 
 A demonstration is an open-loop action sequence (a_1, ..., a_L), L <= H, with metadata. The
 repository stores them, replays them to pick the guide of a new task, and saves itself as
@@ -119,7 +119,7 @@ class Repository:
         return self._padded
 
     def select(self, env, continuation: Policy) -> Selection:
-        """Pick the guide for the environment's current task (method page 4, step 2).
+        """Pick the guide for the environment's current task (Algorithm 1 lines 3-4).
 
         Replays every demonstration (its actions, then ``continuation`` once the sequence is
         exhausted, until termination or H) and takes the highest undiscounted return; ties go

@@ -1,4 +1,4 @@
-"""Episodes of the mixed policy: a guide's actions for t < h, then a policy (method page 4a, 4b)."""
+"""Episodes of the mixed policy: a guide's actions for t < h, then a policy (Algorithm 1 lines 7-8 and 10)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -31,7 +31,7 @@ class Episode:
 
 
 def zero_policy(act_dim: int) -> Policy:
-    """The ITR/ETR continuation once a demonstration is exhausted: zero actions (method page 6)."""
+    """The ITR/ETR continuation once a demonstration is exhausted: zero actions (SPEC.md section 3, ITR / ETR)."""
 
     def act(obs: np.ndarray) -> np.ndarray:
         return np.zeros(obs.shape[:-1] + (act_dim,))

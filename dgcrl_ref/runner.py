@@ -41,6 +41,10 @@ from dgcrl_ref.replay import ReplayBuffer
 from dgcrl_ref.rollout import zero_policy
 
 
+RUN_LOG = "run.log"
+"""The log a driver (the sweep) keeps in a run directory; it does not make the folder a run."""
+
+
 def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
     """Refuse a run directory that cannot take this run: a file, a place that cannot be written,
     a folder holding another run or anything else, a run without ``resume``."""
@@ -48,7 +52,7 @@ def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
     reason = unwritable_reason(run_dir)
     if reason:
         raise RunError(f"{reason}: choose another --out")
-    if not run_dir.exists() or not any(run_dir.iterdir()):
+    if not run_dir.exists() or not any(p.name != RUN_LOG for p in run_dir.iterdir()):
         return
     config_path = run_dir / "config.json"
     if not resume:
@@ -232,7 +236,7 @@ def _finish(state: _Run, command: str) -> dict:
     c = state.config
     p_final = np.array([state.evaluate(i) for i in range(c.tasks)])
     results = {**state.arrays, "p_final": p_final}
-    save_npz(state.run_dir / "results.npz", results)
+    save_npz(state.run_dir / "results.npz", results, compressed=True)
     if state.repository is not None:
         state.repository.save(state.run_dir / "repository")
     state.elapsed += time.monotonic() - started

@@ -226,10 +226,10 @@ def test_build_demos_leaves_the_shipped_set_alone(monkeypatch, tmp_path):
 
 
 def test_overwrite_shipped_is_explicit(monkeypatch, tmp_path):
-    monkeypatch.setattr(initial_demos, "shipped_demos_dir", lambda env: tmp_path / "package" / env)
+    monkeypatch.setattr(initial_demos, "shipped_demos_dir", lambda env, name: tmp_path / name / env)
     assert initial_demos.main(["navigation-v1", "--tasks", "1", "--episodes", "1", "--quiet",
                                "--overwrite-shipped"]) == 0
-    meta = json.loads((tmp_path / "package" / "navigation-v1" / "repository.json").read_text())
+    meta = json.loads((tmp_path / "default" / "navigation-v1" / "repository.json").read_text())
     assert meta["provenance"]["command"].endswith("--overwrite-shipped")
     assert meta["provenance"]["versions"]["numpy"] == np.__version__
 

@@ -1,4 +1,4 @@
-"""Target-velocity locomotion environments (method page section 2) on the Gymnasium v5 bodies."""
+"""Target-velocity locomotion environments (SPEC.md section 1) on the Gymnasium v5 bodies."""
 import re
 import sys
 import warnings

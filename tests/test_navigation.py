@@ -1,6 +1,6 @@
-"""Navigation dynamics, rewards and the Gymnasium env (method page section 2).
+"""Navigation dynamics, rewards and the Gymnasium env (SPEC.md section 1).
 
-Expected values are recomputed here from the method page's formulas, independently of
+Expected values are recomputed here from SPEC.md section 1's formulas, independently of
 ``dgcrl_ref.envs.navigation``.
 """
 import math
@@ -37,7 +37,7 @@ EXPECTED_REWARD = {
 
 
 def layout(version, task):
-    """(goal, [(centre, radius), ...]) of a flat task, per the method page's layout."""
+    """(goal, [(centre, radius), ...]) of a flat task, per SPEC.md section 1's layout."""
     task = [float(x) for x in task]
     centres = [] if version == 1 else [task[2 * j : 2 * j + 2] for j in range(3)]
     g = task[0:2] if version == 1 else (0.5, 0.5) if version == 2 else task[6:8]

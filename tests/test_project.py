@@ -41,3 +41,14 @@ def test_every_install_goes_through_the_lock_file():
     pyproject = (ROOT / "pyproject.toml").read_text()
     deps = pyproject[pyproject.index("dependencies"):pyproject.index("[project.scripts]")]
     assert _requirement_names(deps) - {"dgcrl-ref"} <= locked
+
+
+def test_the_project_stands_alone():
+    """Users get the repository only: no file points to material outside it."""
+    forbidden = re.compile(r"method page|\.\./shared|dgcrl-method\.md|shared/fixtures")
+    files = [*(ROOT / "dgcrl_ref").rglob("*.py"), *(ROOT / "backends").rglob("*.py"),
+             *(ROOT / "notebooks").glob("*.ipynb"), *(ROOT / "tests").glob("*.py"),
+             ROOT / "SPEC.md", ROOT / "README.md"]
+    offenders = [f"{path.relative_to(ROOT)}:{n}" for path in files if path.name != "test_project.py"
+                 for n, line in enumerate(path.read_text().splitlines(), 1) if forbidden.search(line)]
+    assert offenders == []

@@ -1,4 +1,4 @@
-"""Task layout, legality, seeded sampling and task files (method page section 2)."""
+"""Task layout, legality, seeded sampling and task files (SPEC.md section 1)."""
 import math
 
 import numpy as np

@@ -1,6 +1,6 @@
 """Gymnasium environments of the paper, registered under the ``dgcrl_ref/`` namespace.
 
-Horizon H = 100 for every environment (method page section 1) comes from the registration's
+Horizon H = 100 for every environment (the paper's table A.1) comes from the registration's
 ``max_episode_steps``. The locomotion entry points import MuJoCo only when made.
 """
 import warnings

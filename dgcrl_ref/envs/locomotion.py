@@ -1,4 +1,4 @@
-"""MuJoCo target-velocity locomotion tasks on the Gymnasium v5 bodies (method page section 2).
+"""MuJoCo target-velocity locomotion tasks on the Gymnasium v5 bodies (SPEC.md section 1).
 
 A task is a target forward velocity v_g, stored as a length-1 array. With
 v_x = ``info["x_velocity"]`` as Gymnasium v5 reports it (x displacement of the body over one
@@ -8,7 +8,7 @@ control step divided by ``dt``), the reward of each step is
     half-cheetah  r =   - |v_x - v_g|          v_g ~ U[0, 2]
     ant           r = 1 - 3 |v_x - v_g|        v_g ~ U[0, 0.5]
 
-(reward formulas and target ranges: method page section 2, taken from the paper and the
+(reward formulas and target ranges: SPEC.md section 1, taken from the paper and the
 authors' released code). Gymnasium's control and contact costs are not part of the reward, as
 in the released code; they are reported in ``info`` (``ctrl_cost``, and ``contact_cost`` for the
 ant) next to ``velocity_error`` = |v_x - v_g| and ``target_velocity`` = v_g. Gymnasium's own
@@ -17,7 +17,7 @@ reward terms (``reward_forward``, ``reward_ctrl``, ...) stay in ``info`` untouch
 Termination is Gymnasium's: Hopper and Ant terminate when unhealthy, HalfCheetah never. The
 horizon H = 100 is the ``max_episode_steps`` of the registration (``dgcrl_ref/envs``); a class
 made directly, without ``gymnasium.make``, has no time limit. Reset noise is 0 by default
-("each episode starts from a fixed initial state", method page section 2), so the initial state
+("each episode starts from a fixed initial state", the paper's section 5), so the initial state
 does not depend on the seed and an open-loop action sequence replays bit-identically.
 
 Observation sizes are Gymnasium v5's: Hopper 11, HalfCheetah 17, Ant 105 (actions 3, 6, 8).
@@ -80,7 +80,7 @@ BODIES: dict[str, VelocityBody] = {
     "half-cheetah": VelocityBody(alive_bonus=0.0, error_weight=1.0, low=0.0, high=2.0),
     "ant": VelocityBody(alive_bonus=1.0, error_weight=3.0, low=0.0, high=0.5),
 }
-"""Reward coefficients and target ranges of method page section 2."""
+"""Reward coefficients and target ranges (SPEC.md section 1)."""
 
 _COST_KEYS = {"reward_ctrl": "ctrl_cost", "reward_contact": "contact_cost"}
 """Gymnasium v5 info keys of (negated) costs -> our positive cost keys."""
@@ -164,7 +164,7 @@ class _TargetVelocityEnv:
         """Set v_g (takes effect at the next step).
 
         Refuses anything but a finite length-1 array (ValueError). A target outside the
-        sampling range of method page section 2 is accepted with a UserWarning: it is a valid
+        sampling range (SPEC.md section 1) is accepted with a UserWarning: it is a valid
         task (e.g. to probe extrapolation), but more often a mistake.
         """
         value = np.asarray(task, dtype=np.float64)

@@ -1,4 +1,4 @@
-"""2D point navigation with puddles, v1/v2/v3 (method page section 2).
+"""2D point navigation with puddles, v1/v2/v3 (SPEC.md section 1).
 
 State s = position in R^2, action a = velocity, clipped per axis to [-0.1, 0.1]. One step:
 
@@ -64,7 +64,7 @@ __all__ = [
 ]
 
 ACTION_BOUND = 0.1
-"""Per-axis velocity bound; actions are clipped to it (method page section 2; both codes)."""
+"""Per-axis velocity bound; actions are clipped to it (SPEC.md section 1; both codes)."""
 
 GOAL_TOLERANCE = 0.01
 """Termination box half-width: |s'_x - g_x| < 0.01 and |s'_y - g_y| < 0.01 (both codes)."""
@@ -161,7 +161,7 @@ def navigation_step(version, reward: str, task, states, actions) -> StepResult:
 
 
 class NavigationEnv(gym.Env):
-    """Gymnasium 2D navigation, ``dgcrl_ref/Navigation-v{1,2,3}`` (method page section 2).
+    """Gymnasium 2D navigation, ``dgcrl_ref/Navigation-v{1,2,3}`` (SPEC.md section 1).
 
     Observation: the position, float64, in [-10.5, 10.5]^2 (``OBSERVATION_BOUND``: what H = 100
     steps can reach; without the TimeLimit an agent can walk out of it). Action: velocity in

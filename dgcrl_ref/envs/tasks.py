@@ -1,4 +1,4 @@
-"""Navigation task layout, legality, seeded sampling and task files (method page section 2).
+"""Navigation task layout, legality, seeded sampling and task files (SPEC.md section 1).
 
 A navigation task is a flat float vector whose layout depends on the version:
 
@@ -29,7 +29,7 @@ from dgcrl_ref.io import load_npz, save_npz
 
 VERSIONS = (1, 2, 3)
 TASK_DIMS = {1: 2, 2: 6, 3: 8}
-"""Numbers per task (method page section 2; LLIRL and the authors' ``reset_task``)."""
+"""Numbers per task (SPEC.md section 1; LLIRL and the authors' ``reset_task``)."""
 
 _LAYOUT = {
     1: "goal x, y",
@@ -38,19 +38,19 @@ _LAYOUT = {
 }
 
 PUDDLE_RADII = np.array([0.1, 0.15, 0.2])
-"""Radii of puddles 1, 2, 3 (method page section 2; authors' r_small/r_medium/r_large)."""
+"""Radii of puddles 1, 2, 3 (SPEC.md section 1; authors' r_small/r_medium/r_large)."""
 
 _STARTS = {1: (0.0, 0.0), 2: (-0.5, -0.5), 3: (0.0, 0.0)}
-"""Fixed start per version (method page section 2 table; both released codes' ``reset``)."""
+"""Fixed start per version (SPEC.md section 1; both released codes' ``reset``)."""
 
 V2_GOAL = (0.5, 0.5)
-"""The fixed goal of v2 (method page section 2; both released codes)."""
+"""The fixed goal of v2 (SPEC.md section 1; both released codes)."""
 
 TASK_LOW, TASK_HIGH = -0.5, 0.5
-"""Goals and puddle centres are drawn from U[-0.5, 0.5]^2 (method page section 2)."""
+"""Goals and puddle centres are drawn from U[-0.5, 0.5]^2 (SPEC.md section 1)."""
 
 LEGAL_MARGIN = 0.01
-"""Start and goal must be farther than radius + 0.01 from every puddle centre (method page)."""
+"""Start and goal must be farther than radius + 0.01 from every puddle centre (the paper: never inside a puddle)."""
 
 DEFAULT_TASKS = {
     1: (0.25, 0.25),
@@ -165,7 +165,7 @@ def sample_tasks(version, n, seed) -> np.ndarray:
 
     A drawn task whose start or goal lies within radius + LEGAL_MARGIN of a puddle is discarded
     whole and redrawn. ``seed`` is anything ``default_rng`` takes except None (task sequences must
-    be reproducible from a seed, method page section 2).
+    be reproducible from a seed, SPEC.md section 1).
     """
     version = check_version(version)
     if isinstance(n, bool) or operator.index(n) <= 0:

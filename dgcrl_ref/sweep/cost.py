@@ -1,0 +1,35 @@
+"""Estimated cost of a sweep point in core-minutes (one BLAS thread on this project's 2-vCPU
+Xeon), for ``--dry-run`` and the sweep's ETA.
+
+Full-protocol figures (50 tasks x table A.1's episodes), one thread, measured: navigation-v3
+dgcrl 2522 s, naive 4809 s, reference 3164 s, itr 2 s (results/README.md, runs of 2026-12-14);
+MuJoCo dgcrl from the TD3 update benchmark's paper-scale estimate (hopper 45.2 min,
+half-cheetah 108.2 min, ant 146.7 min, results/README.md), taken for naive and reference too
+(the same updates per step; episodes that end early make all of them cheaper). A point with
+other tasks or episodes scales linearly.
+"""
+from __future__ import annotations
+
+from dgcrl_ref.presets import get_preset
+
+FULL_RUN_MINUTES = {
+    "navigation": {"dgcrl": 2522 / 60, "naive": 4809 / 60, "reference": 3164 / 60},
+    "hopper": {"dgcrl": 45.2},
+    "half-cheetah": {"dgcrl": 108.2},
+    "ant": {"dgcrl": 146.7},
+}
+REPLAY_MINUTES = 2 / 60
+"""itr / etr: guide selection only (2 s for 50 navigation tasks)."""
+FULL_TASKS = 50
+
+
+def point_minutes(env: str, method: str, settings: dict) -> float:
+    """Estimated core-minutes of one point with ``settings`` (tasks, episodes) applied."""
+    family = "navigation" if env.startswith("navigation") else env
+    if method in ("itr", "etr"):
+        return REPLAY_MINUTES
+    table = FULL_RUN_MINUTES[family]
+    minutes = table.get(method, table["dgcrl"])
+    scale = (settings.get("tasks", FULL_TASKS) / FULL_TASKS
+             * settings.get("episodes", get_preset(env).episodes) / get_preset(env).episodes)
+    return minutes * scale

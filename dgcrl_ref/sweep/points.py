@@ -1,0 +1,160 @@
+"""The points of a sweep: a grid of environments x methods x seeds x option variants, the paper's
+experiments as named campaigns, and what each point needs before it can run.
+
+A point is an ordinary run (:func:`dgcrl_ref.runner.run`) in ``SWEEP/<env>/<label>/seed_<s>/``,
+where the label is the method, plus its variant (``dgcrl+reset=actor``). An ``etr`` point needs
+the ``dgcrl`` point of the same env, seed and variant (it executes that run's grown repository);
+every env and seed with a learning method also gets its ``reference`` point (forward transfer
+needs it), unless the grid says otherwise.
+"""
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from dgcrl_ref.config import METHODS, RunError, options_for, resolve_config
+from dgcrl_ref.initial_demos import SHIPPED_SETS
+from dgcrl_ref.presets import PRESETS
+
+PAPER_SEEDS = (6, 14, 20, 202, 405)
+"""The released code's five seeds (the paper reports 5 seeds)."""
+NAVIGATION = ("navigation-v1", "navigation-v2", "navigation-v3")
+MUJOCO = ("hopper", "half-cheetah", "ant")
+VARIANT_OPTIONS = ("reset", "demos", "curriculum", "beta_schedule", "noise_schedule")
+"""Settings a sweep may vary; each value list makes one variant per value."""
+
+
+@dataclass(frozen=True)
+class Grid:
+    """What a sweep runs: every combination of these, less the settings a method ignores."""
+
+    envs: tuple[str, ...]
+    methods: tuple[str, ...]
+    seeds: tuple[int, ...]
+    variants: dict[str, tuple] = field(default_factory=dict)
+    """Setting -> the values to sweep (e.g. {"reset": ("actor", "critic")})."""
+    common: dict = field(default_factory=dict)
+    """Settings every point gets (tasks, episodes, hidden, backend, device, ...)."""
+    with_reference: bool = True
+    """Add the reference point of every env and seed that has a learning method."""
+
+
+CAMPAIGNS: dict[str, tuple[str, Grid]] = {
+    "main-navigation": ("the paper's main table on navigation: 5 methods x 5 seeds",
+                        Grid(NAVIGATION, METHODS, PAPER_SEEDS)),
+    "main-mujoco": ("the paper's main table on MuJoCo: 5 methods x 5 seeds",
+                    Grid(MUJOCO, METHODS, PAPER_SEEDS)),
+    "ablation-reset": ("'Impact of Resetting Strategies': dgcrl resetting the actor or the critic only "
+                       "(the 'both' column is main's dgcrl)",
+                       Grid(NAVIGATION, ("dgcrl",), PAPER_SEEDS, {"reset": ("actor", "critic")},
+                            with_reference=False)),
+    "sensitivity-demos": ("'Sensitivity Analysis': dgcrl with 20% and 60% of the initial set "
+                          "(100% is main's dgcrl)",
+                          Grid(NAVIGATION, ("dgcrl",), PAPER_SEEDS, {"demos": (0.2, 0.6)},
+                               with_reference=False)),
+    "curriculum": ("the two readings of Algorithm 1: dgcrl with --curriculum paper "
+                   "(released-code is main's dgcrl)",
+                   Grid(NAVIGATION, ("dgcrl",), PAPER_SEEDS, {"curriculum": ("paper",)},
+                        with_reference=False)),
+}
+"""Named campaigns: a description and the grid that regenerates one of the paper's tables."""
+
+
+@dataclass(frozen=True)
+class Point:
+    """One run of the sweep."""
+
+    env: str
+    method: str
+    seed: int
+    variant: tuple[tuple[str, object], ...] = ()
+    """(setting, value) pairs that make this point differ from the method's defaults."""
+    common: tuple[tuple[str, object], ...] = ()
+    needs: tuple[str, ...] = ()
+    """Ids of the points that must have finished before this one starts."""
+
+    @property
+    def label(self) -> str:
+        """The method, and its variant: ``dgcrl+reset=actor``, ``dgcrl+demos=0.2`` (a demos
+        directory by its folder name)."""
+        shown = [(k, Path(v).name if k == "demos" and isinstance(v, str) else v) for k, v in self.variant]
+        return self.method + ("+" + ",".join(f"{k}={v}" for k, v in shown) if shown else "")
+
+    @property
+    def id(self) -> str:
+        """The run directory, relative to the sweep directory: ``env/label/seed_s``."""
+        return f"{self.env}/{self.label}/seed_{self.seed}"
+
+    def settings(self, sweep_dir: Path) -> dict:
+        """The keyword settings of :func:`dgcrl_ref.config.resolve_config` for this point."""
+        settings = {**dict(self.common), **dict(self.variant)}
+        demos = settings.pop("demos", None)
+        if isinstance(demos, float):
+            settings["demo_fraction"] = demos
+        elif demos in SHIPPED_SETS:
+            settings["demos"] = None if demos == "default" else demos
+        elif demos is not None:
+            settings["demos"] = str(Path(demos).resolve())
+        if self.method == "etr":
+            settings["demos"] = str((Path(sweep_dir) / self.needs[0]).resolve())
+        return options_for(self.method, **settings)
+
+    def to_json(self) -> dict:
+        return {"id": self.id, "env": self.env, "method": self.method, "seed": self.seed,
+                "variant": dict(self.variant), "common": dict(self.common), "needs": list(self.needs)}
+
+    @classmethod
+    def from_json(cls, data: dict) -> "Point":
+        return cls(data["env"], data["method"], int(data["seed"]), tuple(data["variant"].items()),
+                   tuple(data["common"].items()), tuple(data["needs"]))
+
+
+def _method_variants(method: str, variants: dict[str, tuple]) -> list[tuple[tuple[str, object], ...]]:
+    """The variant combinations that apply to ``method`` (settings it ignores are dropped)."""
+    keys = [k for k in variants if options_for(method, **{_setting(k, variants[k][0]): 1})]
+    combos = itertools.product(*(variants[k] for k in keys))
+    return sorted({tuple(zip(keys, combo)) for combo in combos}, key=str) if keys else [()]
+
+
+def _setting(key: str, value) -> str:
+    """The RunConfig setting a sweep option sets (a demos fraction sets demo_fraction)."""
+    return "demo_fraction" if key == "demos" and isinstance(value, float) else key
+
+
+def expand(grid: Grid) -> list[Point]:
+    """Every point of ``grid``, in grid order (env, method, seed, variant): an etr point needs
+    the plain dgcrl point of its env and seed, which is added before it if the grid lacks it."""
+    common = tuple(sorted(grid.common.items()))
+    points: dict[str, Point] = {}
+
+    def add(point: Point) -> None:
+        points.setdefault(point.id, point)
+
+    for env, method in itertools.product(grid.envs, grid.methods):
+        for seed, variant in itertools.product(grid.seeds, _method_variants(method, grid.variants)):
+            if method == "etr":  # executes the grown repository of the plain dgcrl point
+                source = Point(env, "dgcrl", seed, (), common)
+                add(source)
+                add(Point(env, "etr", seed, (), common, needs=(source.id,)))
+            else:
+                add(Point(env, method, seed, variant, common))
+    if grid.with_reference:
+        for env, seed in {(p.env, p.seed) for p in points.values() if p.method in ("dgcrl", "naive")}:
+            add(Point(env, "reference", seed, (), common))
+    return list(points.values())
+
+
+def check(points: list[Point], sweep_dir: Path) -> None:
+    """Resolve every point's configuration now, so a bad value stops the sweep before any run
+    (RunError naming the point). An etr point's repository does not exist yet; its settings
+    are those of the dgcrl point it needs, which is checked."""
+    for point in points:
+        if point.env not in PRESETS:
+            raise RunError(f"unknown environment {point.env!r}; choose from {', '.join(PRESETS)}")
+        if point.method == "etr":
+            continue
+        try:
+            resolve_config(point.env, point.method, point.seed, **point.settings(sweep_dir))
+        except RunError as err:
+            raise RunError(f"point {point.id}: {err}") from err
