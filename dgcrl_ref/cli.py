@@ -13,8 +13,10 @@ from pathlib import Path
 from dgcrl_ref import checkpoint
 from dgcrl_ref.commandline import (ArgumentParser, fraction_or_path, os_error_message, positive_int,
                                    run_command, seed)
-from dgcrl_ref.config import METHODS, RunConfig, RunError, resolve_config
-from dgcrl_ref.curriculum import CURRICULA
+from dgcrl_ref.config import DEFAULTS, METHODS, RunConfig, RunError, resolve_config
+from dgcrl_ref.curriculum import CURRICULA, RESETS
+from dgcrl_ref.learner import DTYPES, available_backends
+from dgcrl_ref.schedule import BETA_SCHEDULES, NOISE_SCHEDULES
 from dgcrl_ref.episode_log import check_tensorboard
 from dgcrl_ref.initial_demos import SHIPPED_SETS
 from dgcrl_ref.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
@@ -39,27 +41,29 @@ def run_parser() -> ArgumentParser:
                         "of the initial / a DGCRL-grown repository, no learning")
     p.add_argument("--seeds", type=seed, nargs="+", default=[6],
                    help="run seeds, non-negative integers, one run each (paper: 6 14 20 202 405); default 6")
-    p.add_argument("--tasks", type=positive_int, help="number of tasks N (default 50)")
+    p.add_argument("--tasks", type=positive_int, help=f"number of tasks N (default {DEFAULTS['tasks']})")
     p.add_argument("--episodes", type=positive_int, help="episodes per task E (default: table A.1)")
-    p.add_argument("--reset", choices=["both", "actor", "critic", "none"],
-                   help="dgcrl's learner reset at each task (default both)")
+    p.add_argument("--reset", choices=RESETS,
+                   help=f"dgcrl's learner reset at each task (default {DEFAULTS['reset']})")
     p.add_argument("--demos", type=fraction_or_path,
                    help="initial repository: a shipped set by name (default, paper-level), a "
                         "directory (a repository or a run directory holding repository/), or a "
                         "fraction in (0,1] of the default set; for etr: the DGCRL run directory "
                         "whose grown repository to execute")
-    p.add_argument("--beta", dest="beta_schedule", choices=["paper", "fixed"],
-                   help="rollback threshold schedule: paper (1.3/0.7 to 1 at 75%%, default) or "
-                        "fixed (1.2, released navigation code)")
+    p.add_argument("--beta", dest="beta_schedule", choices=BETA_SCHEDULES,
+                   help="rollback threshold schedule: paper (1.3/0.7 to 1 at 75%%) or fixed (1.2, "
+                        f"released navigation code); default {DEFAULTS['beta_schedule']}")
     p.add_argument("--curriculum", choices=CURRICULA,
-                   help="reading of Algorithm 1: released-code (default: two tests, the guide "
-                        "replaced by better rollouts) or paper (as printed: one test r > beta r_thr, "
-                        "h from H, the guide fixed per task); SPEC.md section 3")
-    p.add_argument("--noise", dest="noise_schedule", choices=["constant", "schedule"],
-                   help="exploration noise: constant (table A.1, default) or schedule (0.08 to 0.01)")
-    p.add_argument("--backend", help="learner backend (numpy, the default; torch; ...)")
-    p.add_argument("--device", help="device for backends that have one (cpu, the default; cuda)")
-    p.add_argument("--dtype", choices=["float32", "float64"], help="network arithmetic (default float32)")
+                   help="reading of Algorithm 1: released-code (two tests, the guide replaced by "
+                        "better rollouts) or paper (as printed: one test r > beta r_thr, h from H, the "
+                        f"guide fixed per task); default {DEFAULTS['curriculum']}; SPEC.md section 3")
+    p.add_argument("--noise", dest="noise_schedule", choices=NOISE_SCHEDULES,
+                   help="exploration noise: constant (table A.1) or schedule (0.08 to 0.01); "
+                        f"default {DEFAULTS['noise_schedule']}")
+    p.add_argument("--backend", help=f"learner backend: {', '.join(available_backends())} "
+                                    f"(default {DEFAULTS['backend']})")
+    p.add_argument("--device", help=f"device for backends that have one (default {DEFAULTS['device']}; cuda)")
+    p.add_argument("--dtype", choices=DTYPES, help="network arithmetic (default float32)")
     p.add_argument("--hidden", type=positive_int, nargs="+",
                    help="hidden widths (default 400 300, table A.1)")
     p.add_argument("--out", type=Path,

@@ -50,6 +50,13 @@ FLAGS = {"beta_schedule": "--beta", "noise_schedule": "--noise", "demo_fraction"
          "delta_h": "delta_h", "exploration_noise": "exploration_noise", "layer_norm": "layer_norm"}
 """How the error messages name a setting (the CLI flag where there is one)."""
 
+DEFAULTS = {"tasks": 50, "reset": "both", "beta_schedule": "paper", "noise_schedule": "constant",
+            "demos": None, "demo_fraction": 1.0, "backend": "numpy", "device": "cpu",
+            "curriculum": "released-code"}
+"""Every setting's default that does not depend on the environment (those come from
+:mod:`dgcrl_ref.presets`, table A.1): N = 50 tasks (the paper's section 5), reset both (its
+section 4), beta and noise as SPEC.md section 3 states, the NumPy backend on the CPU."""
+
 MEMORY_SHARE = 0.8
 """A run whose estimated memory exceeds this share of the machine's physical memory is refused."""
 
@@ -135,12 +142,10 @@ def resolve_config(env: str, method: str = "dgcrl", seed: int = 6, **overrides) 
     if "hidden" in td3_fields:  # any sequence (a JSON list too) names the same networks
         td3_fields["hidden"] = tuple(td3_fields["hidden"])
     values = dict(
-        env=env, method=method, seed=seed, tasks=50, episodes=preset.episodes,
-        task_seed=EVALUATION_TASK_SEED, reset={"naive": "none"}.get(method, "both"),
-        beta_schedule="paper", noise_schedule="constant",
+        env=env, method=method, seed=seed, task_seed=EVALUATION_TASK_SEED, episodes=preset.episodes,
         exploration_noise=preset.exploration_noise, delta_h=preset.delta_h,
-        batch_size=preset.batch_size, buffer_size=preset.buffer_size, demos=None,
-        demo_fraction=1.0, backend="numpy", device="cpu", curriculum="released-code",
+        batch_size=preset.batch_size, buffer_size=preset.buffer_size,
+        **{**DEFAULTS, "reset": {"naive": "none"}.get(method, DEFAULTS["reset"])},
     )
     unknown = overrides.keys() - values.keys()
     if unknown:

@@ -29,6 +29,10 @@ class Batch(NamedTuple):
     """1.0 where s' is terminal (not for time-limit truncation), else 0.0; shape (B,)."""
 
 
+DTYPES = ("float32", "float64")
+"""Floating point types of the network arithmetic."""
+
+
 @dataclass(frozen=True)
 class TD3Config:
     """TD3 hyperparameters (Fujimoto et al. 2018; values per environment in SPEC.md section 2, Hyperparameters)."""
@@ -55,8 +59,8 @@ class TD3Config:
     """Floating point type of all network arithmetic: "float32" or "float64"."""
 
     def __post_init__(self) -> None:
-        if self.dtype not in ("float32", "float64"):
-            raise ValueError(f"dtype must be 'float32' or 'float64', got {self.dtype!r}")
+        if self.dtype not in DTYPES:
+            raise ValueError(f"dtype must be one of {DTYPES}, got {self.dtype!r}")
         if not self.hidden or any(int(h) <= 0 for h in self.hidden):
             raise ValueError(f"hidden widths must be positive, got {self.hidden!r}")
         if self.policy_delay < 1:

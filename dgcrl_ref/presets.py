@@ -74,8 +74,10 @@ def _navigation(version: int, delta_h: int) -> EnvPreset:
     )
 
 
-def _locomotion(name: str, env_id: str, body: str, episodes: int, noise: float,
+def _locomotion(name: str, *, env_id: str, body: str, episodes: int, noise: float,
                 policy_noise: float, noise_clip: float, k: int) -> EnvPreset:
+    """A MuJoCo target-velocity preset (table A.1): E, exploration noise, target-policy noise
+    and clip, K default tasks; gamma 0.95, Delta_h 10, batch 16 and buffer 4e5 for all three."""
     return EnvPreset(
         name=name, env_id=env_id, sample_tasks=_velocity_tasks(body),
         td3=TD3Config(gamma=0.95, tau=0.005, policy_noise=policy_noise, noise_clip=noise_clip),
@@ -90,9 +92,12 @@ PRESETS: dict[str, EnvPreset] = {
         _navigation(1, delta_h=3),
         _navigation(2, delta_h=1),
         _navigation(3, delta_h=5),
-        _locomotion("hopper", "dgcrl_ref/HopperVel-v0", "hopper", 200, 0.05, 0.1, 0.2, 50),
-        _locomotion("half-cheetah", "dgcrl_ref/HalfCheetahVel-v0", "half-cheetah", 500, 0.1, 0.05, 0.1, 60),
-        _locomotion("ant", "dgcrl_ref/AntVel-v0", "ant", 500, 0.1, 0.05, 0.1, 50),
+        _locomotion("hopper", env_id="dgcrl_ref/HopperVel-v0", body="hopper", episodes=200,
+                    noise=0.05, policy_noise=0.1, noise_clip=0.2, k=50),
+        _locomotion("half-cheetah", env_id="dgcrl_ref/HalfCheetahVel-v0", body="half-cheetah",
+                    episodes=500, noise=0.1, policy_noise=0.05, noise_clip=0.1, k=60),
+        _locomotion("ant", env_id="dgcrl_ref/AntVel-v0", body="ant", episodes=500,
+                    noise=0.1, policy_noise=0.05, noise_clip=0.1, k=50),
     )
 }
 
