@@ -1,18 +1,23 @@
-"""``python -m dgcrl_ref report``: tables (markdown, LaTeX, CSV) and return plots of finished runs.
+"""``python -m dgcrl_ref report``: tables (markdown, LaTeX, CSV) and return plots of runs.
 
-Every folder under the given paths holding ``config.json`` and ``results.npz`` is a run
-(:mod:`~dgcrl_ref.report.runs`); runs are grouped by (env, method). For each group the table
-shows AP, FT and forgetting (paper, section 5) as an IQM over seeds with a 95% stratified
-bootstrap interval (Agarwal et al. 2021), and a second table gives the probability of
-improvement P(dgcrl > method) for every other method of an env. SPEC section 4 states what is
-computed under each option; the modules, in the order the data flows:
+Every folder under the given paths holding ``config.json`` and ``results.npz`` (finished) or a
+checkpoint (unfinished) is a run (:mod:`~dgcrl_ref.report.runs`); runs are grouped by (env,
+method, variant), the variant being the settings that differ from the method's defaults. For
+each group the table shows AP, FT and forgetting (paper, section 5) as an IQM over seeds with a
+95% stratified bootstrap interval (Agarwal et al. 2021), and a second table gives the
+probability of improvement P(dgcrl > row) of plain dgcrl over every other row of an env.
+SPEC section 4 states what is computed under each option; the modules, in the order the data
+flows:
 
-* :mod:`~dgcrl_ref.report.runs`: finding and checking run directories;
+* :mod:`~dgcrl_ref.report.files`, :mod:`~dgcrl_ref.report.runs`,
+  :mod:`~dgcrl_ref.report.unfinished`, :mod:`~dgcrl_ref.report.variants`: finding, checking and
+  grouping run directories;
 * :mod:`~dgcrl_ref.report.transfer`: FT_i of each run under ``--ft-ceiling``;
 * :mod:`~dgcrl_ref.report.scores`: per-task values and score matrices under ``--unit``;
 * :mod:`~dgcrl_ref.report.cells`: IQM and probability-of-improvement estimates, n/a reasons;
 * :mod:`~dgcrl_ref.report.rows`, :mod:`~dgcrl_ref.report.improvement`: the two tables' rows;
-* :mod:`~dgcrl_ref.report.captions`, :mod:`~dgcrl_ref.report.tables`: the printed text;
+* :mod:`~dgcrl_ref.report.captions`, :mod:`~dgcrl_ref.report.text`,
+  :mod:`~dgcrl_ref.report.tables`: the printed text;
 * :mod:`~dgcrl_ref.report.plots`: the return curves;
 * :mod:`~dgcrl_ref.report.settings`, :mod:`~dgcrl_ref.report.cli`: the options and the command.
 

@@ -1,6 +1,8 @@
-"""The sentences printed with every table: unit, options, bold rule, ceiling sets, comparison."""
+"""The sentences printed with every table: unit, options, bold rule, ceiling sets, comparison,
+unfinished runs."""
 from __future__ import annotations
 
+from dgcrl_ref.report.cells import Row
 from dgcrl_ref.report.improvement import CANDIDATE
 from dgcrl_ref.report.rows import Report
 from dgcrl_ref.report.settings import CONFIDENCE, FORGETTING_READINGS, FT_CEILINGS, Settings
@@ -50,9 +52,38 @@ def ceiling_lines(report: Report) -> list[str]:
     return [f"FT ceiling of {env} shared by: {runs}." for env, runs in report.ceiling_notes.items()]
 
 
+def ceiling_cell(report: Report, env: str) -> str:
+    """The CSV column ``ft_ceiling`` of an env: the ceiling, and the runs sharing it."""
+    shared = report.ceiling_notes.get(env)
+    return ceiling_text(report.settings) + (f" Shared by: {shared}." if shared else "")
+
+
 def improvement_line(report: Report) -> str:
     resampled = "both methods' seeds resampled independently"
-    return (f"P({CANDIDATE} > method), the probability of improvement (Agarwal et al. 2021): "
-            "P(X > Y) + P(X = Y)/2 for one run of each method, averaged over the score columns; "
-            f"forgetting: P({CANDIDATE}'s forgetting < the method's). Same scores as above; "
+    return (f"P({CANDIDATE} > method), the probability of improvement (Agarwal et al. 2021) of "
+            f"plain {CANDIDATE} over each other row of its env, variants included: P(X > Y) + "
+            "P(X = Y)/2 for one run of each, averaged over the score columns; forgetting: "
+            f"P({CANDIDATE}'s forgetting < the row's). Same scores as above; "
             f"{_interval(report, resampled)}.")
+
+
+UNFINISHED_LINE = ("Unfinished runs (no results.npz; read from their verified checkpoints) have no "
+                   "p_i(T) yet: AP and forgetting are over the finished runs, FT over the tasks "
+                   "finished by both a run and its reference.")
+
+
+def unfinished_lines(rows: list[Row]) -> list[str]:
+    """The explanation and one line per unfinished run of ``rows`` (none if all finished)."""
+    lines = [f"unfinished: {row.env} {row.label} {note}" for row in rows for note in row.unfinished]
+    return [UNFINISHED_LINE, *lines] if lines else []
+
+
+def no_candidate_lines(report: Report) -> list[str]:
+    """Envs with dgcrl variants but no plain dgcrl runs: nothing to compare the other rows with."""
+    lines = []
+    for env in sorted({row.env for row in report.rows}):
+        mine = [row for row in report.rows if (row.env, row.method) == (env, CANDIDATE)]
+        if mine and all(row.variant for row in mine):
+            lines.append(f"No P({CANDIDATE} > method) for {env}: it has no plain {CANDIDATE} runs "
+                         f"(only {', '.join(row.label for row in mine)}).")
+    return lines

@@ -14,6 +14,7 @@ import numpy as np
 from dgcrl_ref import stats
 from dgcrl_ref.report.scores import score_matrices
 from dgcrl_ref.report.settings import CONFIDENCE, Settings
+from dgcrl_ref.report.variants import Variant, label
 
 METRICS = ("ap", "ft", "forgetting")
 #: AP and FT: higher is better; forgetting: lower is better (paper, section 5).
@@ -35,12 +36,19 @@ class Cell:
 
 @dataclass(frozen=True)
 class Row:
-    """One table row: an (env, method) group, its number of seeds and one cell per metric."""
+    """One table row: an (env, method, variant) group, its number of seeds, one cell per metric
+    and what its unfinished runs miss (one entry per run, :func:`~dgcrl_ref.report.unfinished.missing_text`)."""
 
     env: str
     method: str
     seeds: int
     cells: dict[str, Cell] = field(default_factory=dict)
+    variant: Variant = ()
+    unfinished: tuple[str, ...] = ()
+
+    @property
+    def label(self) -> str:
+        return label(self.method, self.variant)
 
 
 def _join(*notes: str) -> str:
@@ -55,9 +63,11 @@ def _estimate(matrices: list[np.ndarray], point_fn, interval_fn, note: str) -> C
     return Cell(float(interval.point), (float(interval.lower), float(interval.upper)), note)
 
 
-def iqm_cell(sample: list[np.ndarray], settings: Settings, label: str, note: str = "") -> Cell:
-    """IQM of one group's score matrix with its 95% stratified-bootstrap interval."""
-    scores = score_matrices([sample], settings.unit, label)
+def iqm_cell(sample: list[np.ndarray], settings: Settings, name: str, note: str = "",
+             planned: int | None = None) -> Cell:
+    """IQM of one group's score matrix with its 95% stratified-bootstrap interval; ``name`` and
+    ``planned`` as :func:`~dgcrl_ref.report.scores.score_matrices`' ``label`` and ``planned``."""
+    scores = score_matrices([sample], settings.unit, name, planned)
     if scores.matrices is None:
         return Cell(None, None, scores.note)
 
@@ -70,9 +80,10 @@ def iqm_cell(sample: list[np.ndarray], settings: Settings, label: str, note: str
 
 
 def improvement_cell(x: list[np.ndarray], y: list[np.ndarray], settings: Settings, *,
-                     higher_is_better: bool, label: str, note: str = "") -> Cell:
+                     higher_is_better: bool, name: str, note: str = "",
+                     planned: int | None = None) -> Cell:
     """P(X > Y) (P(X < Y) when lower is better) with its 95% stratified-bootstrap interval."""
-    scores = score_matrices([x, y], settings.unit, label)
+    scores = score_matrices([x, y], settings.unit, name, planned)
     if scores.matrices is None:
         return Cell(None, None, scores.note)
     sign = 1.0 if higher_is_better else -1.0  # P(X < Y) = P(-X > -Y)

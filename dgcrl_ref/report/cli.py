@@ -30,7 +30,7 @@ def _choices_help(choices: dict[str, str], default: str) -> str:
 
 def _parser() -> commandline.ArgumentParser:
     defaults = Settings()
-    p = commandline.ArgumentParser(prog=PROG, description="Tables (markdown, LaTeX, CSV) and return plots from finished runs.")
+    p = commandline.ArgumentParser(prog=PROG, description="Tables (markdown, LaTeX, CSV) and return plots from finished and unfinished runs.")
     p.add_argument("run_dirs", nargs="+", metavar="RUN_DIR", help="run directories or folders containing them")
     p.add_argument("--format", choices=sorted(FORMATTERS), default="markdown")
     p.add_argument("--out", type=Path, help="table file (default: stdout); plots go beside it")
@@ -89,7 +89,7 @@ def _largest_scores(runs: list[Run], unit: str, plots: bool) -> int:
     """The most scores one bootstrap resamples: a group's score matrix, or a plotted curve set."""
     sizes = []
     for group in groups(runs).values():
-        tasks = max(run.curves.shape[0] for run in group)
+        tasks = max(run.tasks for run in group)
         sizes.append(len(group) * (tasks if unit == "task" else 1))
         if plots:
             sizes.append(len(group) * min(max(run.curves.size for run in group), MAX_PLOT_POINTS))

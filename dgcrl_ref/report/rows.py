@@ -1,4 +1,4 @@
-"""The report's content: one IQM row per (env, method), the comparison rows, the notes."""
+"""The report's content: one IQM row per (env, method, variant), the comparison rows, the notes."""
 from __future__ import annotations
 
 from dataclasses import dataclass, field
@@ -6,41 +6,51 @@ from dataclasses import dataclass, field
 from dgcrl_ref.report.cells import IS_REFERENCE, NO_REFERENCE, Cell, Row, iqm_cell
 from dgcrl_ref.report.improvement import build_improvements
 from dgcrl_ref.report.runs import REFERENCE, Run, groups
-from dgcrl_ref.report.scores import per_task_scores, sample_of
+from dgcrl_ref.report.scores import per_task_scores, planned_tasks, sample_of
 from dgcrl_ref.report.settings import Settings
 from dgcrl_ref.report.transfer import shared_ceiling_notes
+from dgcrl_ref.report.unfinished import NO_FINISHED_RUN, missing_of
 
 
-def _coverage(sample: list, group: list[Run]) -> str:
-    """``(k/n seeds)`` when only k of the group's n runs have a value (FT: a reference run)."""
-    return "" if len(sample) == len(group) else f"({len(sample)}/{len(group)} seeds)"
+def _coverage(sample: list, group: list[Run], word: str = "seeds") -> str:
+    """``(k/n seeds)`` when only k of the group's n runs have a value (FT: a reference run;
+    AP and forgetting: a finished run, ``(k/n seeds finished)``)."""
+    return "" if len(sample) == len(group) else f"({len(sample)}/{len(group)} {word})"
 
 
-def _ft_cell(group: list[Run], scores: dict, settings: Settings, label: str) -> Cell:
+def _ft_cell(group: list[Run], scores: dict, settings: Settings, name: str) -> Cell:
     if group[0].method == REFERENCE:
         return Cell(None, None, IS_REFERENCE)
     sample = sample_of(group, scores, "ft")
     if not sample:
         return Cell(None, None, NO_REFERENCE)
-    return iqm_cell(sample, settings, label, _coverage(sample, group))
+    return iqm_cell(sample, settings, name, _coverage(sample, group), planned_tasks(group))
+
+
+def _final_cell(group: list[Run], scores: dict, settings: Settings, metric: str, name: str) -> Cell:
+    """AP or forgetting: over the group's finished runs, n/a when none is."""
+    sample = sample_of(group, scores, metric)
+    if not sample:
+        return Cell(None, None, NO_FINISHED_RUN)
+    return iqm_cell(sample, settings, name, _coverage(sample, group, "seeds finished"))
 
 
 def build_rows(runs: list[Run], settings: Settings = Settings(), scores: dict | None = None) -> list[Row]:
-    """One row per (env, method), envs sorted, methods sorted with the reference last.
+    """One row per (env, method, variant), envs sorted, methods sorted with the reference
+    last, each method's plain runs before its variants.
 
     ``scores``: :func:`dgcrl_ref.report.scores.per_task_scores` of ``runs`` (computed if None).
     """
     scores = per_task_scores(runs, settings) if scores is None else scores
     rows = []
-    for (env, method), group in groups(runs).items():
-        label = f"{env}/{method}"
+    for (env, method, variant), group in groups(runs).items():
+        name = f"{env}/{group[0].label}"
         cells = {
-            "ap": iqm_cell(sample_of(group, scores, "ap"), settings, f"{label} AP"),
-            "ft": _ft_cell(group, scores, settings, f"{label} FT"),
-            "forgetting": iqm_cell(sample_of(group, scores, "forgetting"), settings,
-                                   f"{label} forgetting"),
+            "ap": _final_cell(group, scores, settings, "ap", f"{name} AP"),
+            "ft": _ft_cell(group, scores, settings, f"{name} FT"),
+            "forgetting": _final_cell(group, scores, settings, "forgetting", f"{name} forgetting"),
         }
-        rows.append(Row(env, method, len(group), cells))
+        rows.append(Row(env, method, len(group), cells, variant, missing_of(group)))
     return rows
 
 
@@ -53,7 +63,7 @@ class Report:
     improvements: list[Row] = field(default_factory=list)
     #: env -> the methods and seeds of the shared FT ceiling (``--ft-ceiling shared`` only).
     ceiling_notes: dict[str, str] = field(default_factory=dict)
-    #: The distinct numbers of tasks of the runs, sorted.
+    #: The distinct numbers of tasks the runs were started for, sorted.
     task_counts: tuple[int, ...] = ()
 
 
@@ -66,5 +76,5 @@ def build_report(runs: list[Run], settings: Settings = Settings()) -> Report:
         build_rows(runs, settings, scores),
         build_improvements(runs, settings, scores),
         notes,
-        tuple(sorted({run.curves.shape[0] for run in runs})),
+        tuple(sorted({run.tasks for run in runs})),
     )

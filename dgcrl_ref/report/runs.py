@@ -1,8 +1,10 @@
-"""Run discovery and loading: every folder holding ``config.json`` and ``results.npz`` is a run.
+"""Run discovery and loading: every folder holding ``config.json`` and ``results.npz`` (a
+finished run) or a checkpoint (an unfinished run, :mod:`~dgcrl_ref.report.unfinished`) is a run.
 
-``config.json``: env and method (non-empty strings) and seed (an integer); ``results.npz``:
-``learning_curves`` (N, E), ``p_end_of_task`` (N,), ``p_final`` (N,), finite numbers. Every
-problem raises :class:`ReportError` with a message naming the file.
+``config.json``: env and method (non-empty strings), seed (an integer) and the settings that
+make a variant (:mod:`~dgcrl_ref.report.variants`); ``results.npz``: ``learning_curves`` (N, E),
+``p_end_of_task`` (N,), ``p_final`` (N,), finite numbers. Every problem raises
+:class:`ReportError` with a message naming the file.
 """
 from __future__ import annotations
 
@@ -12,28 +14,52 @@ from pathlib import Path
 
 import numpy as np
 
-from dgcrl_ref.arrays import finite_array
-from dgcrl_ref.errors import UsageError
+from dgcrl_ref.checkpoint import LATEST
 from dgcrl_ref.io import load_json, load_npz
+from dgcrl_ref.report import unfinished
+from dgcrl_ref.report.files import ReportError, arrays_of, finite, read
+from dgcrl_ref.report.variants import REFERENCE, Variant, label, variant_of
 
-REFERENCE = "reference"
-
-
-class ReportError(UsageError):
-    """Bad input for the report: no runs, unreadable or inconsistent files (exit code 2)."""
+__all__ = ["REFERENCE", "ReportError", "Run", "find_run_dirs", "groups", "load_run", "load_runs"]
 
 
 @dataclass(frozen=True)
 class Run:
-    """One finished run: its identity and the arrays of ``results.npz``."""
+    """One run: its identity, the finished tasks' arrays and p_i(T) (None: unfinished)."""
 
     path: Path
     env: str
     method: str
     seed: int
+    #: (k, E): the learning curves of the k finished tasks (k = N when finished).
     curves: np.ndarray
+    #: (k,): p_i(i Delta) of the finished tasks.
     p_end_of_task: np.ndarray
-    p_final: np.ndarray
+    #: (N,): p_i(T) after the last task; None for an unfinished run.
+    p_final: np.ndarray | None
+    #: N, the tasks the run was started for.
+    tasks: int
+    variant: Variant = ()
+
+    @property
+    def finished(self) -> bool:
+        return self.p_final is not None
+
+    @property
+    def tasks_done(self) -> int:
+        return self.curves.shape[0]
+
+    @property
+    def group(self) -> tuple[str, str, Variant]:
+        return self.env, self.method, self.variant
+
+    @property
+    def key(self) -> tuple[str, str, Variant, int]:
+        return self.env, self.method, self.variant, self.seed
+
+    @property
+    def label(self) -> str:
+        return label(self.method, self.variant)
 
 
 def _check_root(root: Path) -> None:
@@ -44,42 +70,31 @@ def _check_root(root: Path) -> None:
                           "holding run directories)")
 
 
+def _is_run(folder: Path, files: list[str]) -> bool:
+    return "config.json" in files and (
+        "results.npz" in files or (folder / "checkpoint" / LATEST).is_file())
+
+
 def find_run_dirs(paths) -> list[Path]:
-    """Every folder at or below ``paths`` holding both config.json and results.npz, sorted."""
+    """Every folder at or below ``paths`` holding config.json and results.npz or
+    checkpoint/latest.json, sorted."""
     found = set()
     for raw in paths:
         root = Path(raw)
         _check_root(root)
         for folder, _, files in os.walk(root):
-            if "config.json" in files and "results.npz" in files:
+            if _is_run(Path(folder), files):
                 found.add(Path(folder).resolve())
     if not found:
         where = ", ".join(map(str, paths))
-        raise ReportError(f"no run directories (config.json + results.npz) under {where}")
+        raise ReportError(f"no run directories (config.json with results.npz or a checkpoint) "
+                          f"under {where}")
     return sorted(found)
-
-
-def _finite(path: Path, name: str, value: np.ndarray, ndim: int) -> np.ndarray:
-    try:
-        return finite_array(value, name, ndim)
-    except ValueError as err:
-        raise ReportError(f"{path}: {err}") from err
-
-
-def _read(path: Path, load):
-    """``load(path)``; an unreadable or malformed file raises ReportError naming it and saying
-    why (dgcrl_ref.io's messages name the file and never pass on NumPy's pickle hints)."""
-    try:
-        return load(path)
-    except OSError as err:
-        raise ReportError(f"{path}: cannot be read ({err.strerror or err})") from err
-    except ValueError as err:
-        raise ReportError(str(err)) from err
 
 
 def _config(path: Path) -> dict:
     """config.json's env, method (non-empty strings) and seed (an integer)."""
-    config = _read(path, load_json)
+    config = read(path, load_json)
     if not isinstance(config, dict):
         raise ReportError(f"{path}: expected a JSON object, got {type(config).__name__}")
     missing = [k for k in ("env", "method", "seed") if k not in config]
@@ -93,48 +108,57 @@ def _config(path: Path) -> dict:
     return config
 
 
-def _results(path: Path) -> dict[str, np.ndarray]:
-    arrays = _read(path, load_npz)
-    missing = [k for k in ("learning_curves", "p_end_of_task", "p_final") if k not in arrays]
-    if missing:
-        raise ReportError(f"{path}: missing {', '.join(missing)}")
-    return arrays
+def _results(npz: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    names = ("learning_curves", "p_end_of_task", "p_final")
+    curves, end, final = arrays_of(npz, read(npz, load_npz), names)
+    curves = finite(npz, "learning_curves", curves, 2)
+    end, final = finite(npz, "p_end_of_task", end, 1), finite(npz, "p_final", final, 1)
+    if not curves.shape[0] == end.shape[0] == final.shape[0]:
+        raise ReportError(f"{npz}: task counts differ: {curves.shape}, {end.shape}, {final.shape}")
+    return curves, end, final
 
 
 def load_run(path: Path) -> Run:
     """Read and check one run directory; any problem raises ReportError naming the file."""
+    path = Path(path)
     config = _config(path / "config.json")
-    npz = path / "results.npz"
-    arrays = _results(npz)
-    curves = _finite(npz, "learning_curves", arrays["learning_curves"], 2)
-    end = _finite(npz, "p_end_of_task", arrays["p_end_of_task"], 1)
-    final = _finite(npz, "p_final", arrays["p_final"], 1)
-    if not curves.shape[0] == end.shape[0] == final.shape[0]:
-        raise ReportError(f"{npz}: task counts differ: {curves.shape}, {end.shape}, {final.shape}")
-    return Run(path, config["env"], config["method"], config["seed"], curves, end, final)
+    variant = variant_of(path / "config.json", config)
+    if (path / "results.npz").is_file() or (path / "results.npz").is_symlink():
+        curves, end, final = _results(path / "results.npz")
+        tasks = curves.shape[0]
+    else:
+        (curves, end), final = unfinished.checkpoint_arrays(path, config), None
+        tasks = unfinished.planned_tasks(path / "config.json", config)
+    return Run(path, config["env"], config["method"], config["seed"], curves, end, final, tasks,
+               variant)
+
+
+def _duplicate(run: Run, other: Path) -> ReportError:
+    if run.method == REFERENCE:
+        return ReportError(
+            f"two reference runs of env={run.env} seed={run.seed}: {other}, {run.path} (forward "
+            "transfer takes one reference per env and seed; references have no variants)")
+    return ReportError(f"two runs of env={run.env} method={run.label} seed={run.seed}: "
+                       f"{other}, {run.path}")
 
 
 def load_runs(paths) -> list[Run]:
-    """Load every run under ``paths``; two runs of one (env, method, seed) are an error."""
+    """Load every run under ``paths``; two runs of one (env, method, variant, seed) are an error."""
     runs = [load_run(path) for path in find_run_dirs(paths)]
     seen: dict[tuple, Path] = {}
     for run in runs:
-        key = (run.env, run.method, run.seed)
-        if key in seen:
-            raise ReportError(
-                f"two runs of env={run.env} method={run.method} seed={run.seed}: "
-                f"{seen[key]}, {run.path}"
-            )
-        seen[key] = run.path
+        if run.key in seen:
+            raise _duplicate(run, seen[run.key])
+        seen[run.key] = run.path
     return runs
 
 
-def groups(runs: list[Run]) -> dict[tuple[str, str], list[Run]]:
-    """(env, method) -> its runs by seed; envs sorted, methods sorted with the reference last."""
-    order = sorted({(r.env, r.method == REFERENCE, r.method) for r in runs})
+def groups(runs: list[Run]) -> dict[tuple[str, str, Variant], list[Run]]:
+    """(env, method, variant) -> its runs by seed; envs sorted, methods sorted with the
+    reference last, each method's plain runs before its variants."""
+    order = sorted({(r.env, r.method == REFERENCE, r.method, r.variant) for r in runs})
     return {
-        (env, method): sorted(
-            (r for r in runs if (r.env, r.method) == (env, method)), key=lambda r: r.seed
-        )
-        for env, _, method in order
+        (env, method, variant): sorted(
+            (r for r in runs if r.group == (env, method, variant)), key=lambda r: r.seed)
+        for env, _, method, variant in order
     }

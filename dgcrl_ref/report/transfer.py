@@ -11,6 +11,10 @@ maximum is read (:data:`dgcrl_ref.metrics.CEILINGS`):
 
 FT_i does not depend on C (it cancels); C is the smallest offset making the areas in play
 non-negative (:func:`dgcrl_ref.metrics.auc_offset`).
+
+A run of a variant is compared with the reference of its env and seed, as every other run. An
+unfinished run, or one with an unfinished reference, has FT_i over the first k tasks, those
+finished by both; the curves that form a shared ceiling are every run's finished tasks.
 """
 from __future__ import annotations
 
@@ -24,52 +28,58 @@ _READINGS = {"shared": ("largest-area", True), "own": ("largest-area", False),
              "peak-return": ("peak-return", False)}
 
 
-def _reference_of(run: Run, by_key: dict) -> Run | None:
-    """The reference run of ``run``'s env and seed with curves of the same shape, if any."""
-    ref = by_key.get((run.env, REFERENCE, run.seed))
-    if run.method == REFERENCE or ref is None or ref.curves.shape != run.curves.shape:
+def _references(runs: list[Run]) -> dict[tuple[str, int], Run]:
+    return {(r.env, r.seed): r for r in runs if r.method == REFERENCE}
+
+
+def _reference_of(run: Run, references: dict) -> Run | None:
+    """The reference run of ``run``'s env and seed started for the same tasks and episodes."""
+    ref = references.get((run.env, run.seed))
+    if run.method == REFERENCE or ref is None:
         return None
-    return ref
+    same = ref.tasks == run.tasks and ref.curves.shape[1] == run.curves.shape[1]
+    return ref if same else None
 
 
 def forward_transfer_by_run(runs: list[Run], ceiling: str = "shared") -> dict[tuple, np.ndarray]:
-    """FT_i per run, keyed (env, method, seed), for every non-reference run that has a reference.
+    """FT_i per run, keyed :attr:`Run.key`, for every non-reference run that has a reference;
+    one entry per task finished by both.
 
     Entries are NaN where FT_i is undefined (0/0) and -inf where only the denominator is 0
     (:func:`dgcrl_ref.metrics.forward_transfer_per_task`).
     """
     reading, shared = _READINGS[ceiling]
-    by_key = {(r.env, r.method, r.seed): r for r in runs}
+    references = _references(runs)
     result = {}
     for run in runs:
-        ref = _reference_of(run, by_key)
+        ref = _reference_of(run, references)
         if ref is None:
             continue
+        done = min(run.tasks_done, ref.tasks_done)
+        mine, theirs = run.curves[:done], ref.curves[:done]
         same_seed = [r.curves for r in runs if (r.env, r.seed) == (run.env, run.seed)]
         compared = same_seed if shared else []
-        offset = metrics.auc_offset(run.curves, ref.curves, *compared)
-        result[(run.env, run.method, run.seed)] = metrics.forward_transfer_per_task(
-            run.curves, ref.curves, offset, reading, compared=compared
+        offset = metrics.auc_offset(mine, theirs, *compared)
+        result[run.key] = metrics.forward_transfer_per_task(
+            mine, theirs, offset, reading, compared=compared
         )
     return result
 
 
 def shared_ceiling_sets(runs: list[Run]) -> dict[str, dict[int, tuple[str, ...]]]:
-    """With ``shared``: env -> seed -> the methods whose curves formed that seed's ceiling.
-
-    Only (env, seed) pairs where some run has an FT (a reference of the same shape) appear.
-    """
-    by_key = {(r.env, r.method, r.seed): r for r in runs}
+    """With ``shared``: env -> seed -> the labels of the runs whose curves formed that seed's
+    ceiling. Only (env, seed) pairs where some run has an FT (a matching reference) appear."""
+    references = _references(runs)
     sets: dict[str, dict[int, tuple[str, ...]]] = {}
     for run in runs:
-        if _reference_of(run, by_key) is not None:
-            methods = sorted(r.method for r in runs if (r.env, r.seed) == (run.env, run.seed))
-            sets.setdefault(run.env, {})[run.seed] = tuple(methods)
+        if _reference_of(run, references) is not None:
+            labels = sorted(r.label for r in runs if (r.env, r.seed) == (run.env, run.seed))
+            sets.setdefault(run.env, {})[run.seed] = tuple(labels)
     return sets
 
 
 def shared_ceiling_notes(runs: list[Run]) -> dict[str, str]:
-    """One line per env naming the methods and seeds of the shared ceiling, e.g.
+    """One line per env naming the runs (labels and seeds) of the shared ceiling, e.g.
     ``dgcrl, naive, reference (seeds 6, 14); dgcrl, reference (seed 20)``."""
     notes = {}
     for env, by_seed in sorted(shared_ceiling_sets(runs).items()):

@@ -1,0 +1,110 @@
+"""The variant of a run: the config.json settings in which it differs from its method's defaults.
+
+Runs are grouped by (env, method, variant). The settings looked at, each shown in a row's label
+under the name of the run command's flag (``dgcrl [reset=actor]``, ``dgcrl [demos=0.2]``,
+``dgcrl [curriculum=paper]``), and their defaults, which are those of
+:func:`dgcrl_ref.config.resolve_config` (paper, table A.1; SPEC section 3):
+
+==================  ===========  =======================================================
+config.json key     label        default
+==================  ===========  =======================================================
+reset               reset        ``both`` (naive: ``none``)
+demo_fraction       demos        1.0 (the whole initial repository)
+curriculum          curriculum   ``released-code`` (also when absent: runs made before it)
+beta_schedule       beta         ``paper``
+noise_schedule      noise        ``constant``
+demos               demos        null, or the set shipped for the env; else its folder name
+backend             backend      ``numpy``
+td3.dtype           dtype        ``float32`` (:class:`dgcrl_ref.learner.TD3Config`)
+td3.hidden          hidden       400x300 (:class:`dgcrl_ref.learner.TD3Config`)
+==================  ===========  =======================================================
+
+A method has a variant only in the settings it uses (:data:`dgcrl_ref.config.OPTIONS_BY_METHOD`;
+etr always names the DGCRL run it replays, so its ``demos`` is no variant). The reference has no
+variants: it is the baseline of forward transfer, one run per env and seed.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+from dgcrl_ref.config import OPTIONS_BY_METHOD
+from dgcrl_ref.initial_demos import shipped_demos_dir
+from dgcrl_ref.learner import TD3Config
+from dgcrl_ref.report.files import ReportError
+
+REFERENCE = "reference"
+#: config.json key -> the name a label gives it (the run command's flag), in label order.
+LABELS = {
+    "reset": "reset", "demo_fraction": "demos", "curriculum": "curriculum",
+    "beta_schedule": "beta", "noise_schedule": "noise", "demos": "demos", "backend": "backend",
+    "td3.dtype": "dtype", "td3.hidden": "hidden",
+}
+_TD3 = TD3Config()
+#: The defaults of resolve_config (dgcrl_ref.config), as label text; naive's reset is "none".
+DEFAULTS = {
+    "reset": "both", "demo_fraction": "1", "curriculum": "released-code", "beta_schedule": "paper",
+    "noise_schedule": "constant", "demos": None, "backend": "numpy", "td3.dtype": _TD3.dtype,
+    "td3.hidden": "x".join(map(str, _TD3.hidden)),
+}
+#: Variant -> a tuple of (config.json key, label text) pairs, in LABELS order.
+Variant = tuple[tuple[str, str], ...]
+
+
+def _used_by(method: str) -> list[str]:
+    if method == REFERENCE:
+        return []
+    if method not in OPTIONS_BY_METHOD:
+        return list(LABELS)
+    used = OPTIONS_BY_METHOD[method] - ({"demos"} if method == "etr" else set())
+    return [key for key in LABELS if key.removeprefix("td3.") in used]
+
+
+def _raw(config: dict, key: str):
+    if key.startswith("td3."):
+        td3 = config.get("td3", {})
+        return td3.get(key.removeprefix("td3.")) if isinstance(td3, dict) else None
+    return config.get(key)
+
+
+def _text(path: Path, env: str, key: str, value) -> str | None:
+    """The label text of one setting (None: the default), or ReportError for a bad value."""
+    if key == "td3.hidden":
+        if (not isinstance(value, list) or not value
+                or not all(isinstance(h, int) and not isinstance(h, bool) and h > 0 for h in value)):
+            raise ReportError(f"{path}: td3.hidden must be a list of positive integers, got {value!r}")
+        return "x".join(map(str, value))
+    if key == "demo_fraction":
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise ReportError(f"{path}: demo_fraction must be a number, got {value!r}")
+        return f"{value:g}"
+    if not isinstance(value, str) or not value:
+        raise ReportError(f"{path}: {key} must be a non-empty string, got {value!r}")
+    if key == "demos":
+        shipped = Path(value).resolve() == shipped_demos_dir(env).resolve()
+        return None if shipped else Path(value).name
+    return value
+
+
+def variant_of(path: Path, config: dict) -> Variant:
+    """The settings of a run's config.json (at ``path``) that differ from its method's defaults."""
+    method, env = config["method"], config["env"]
+    variant = []
+    for key in _used_by(method):
+        value = _raw(config, key)
+        if value is None:  # absent (older runs) or null: the default
+            continue
+        text = _text(path, env, key, value)
+        default = "none" if (key, method) == ("reset", "naive") else DEFAULTS[key]
+        if text is not None and text != default:
+            variant.append((key, text))
+    return tuple(variant)
+
+
+def label(method: str, variant: Variant) -> str:
+    """``method``, and its variant in brackets: ``dgcrl [reset=actor, hidden=64x64]``."""
+    return f"{method} [{variant_text(variant)}]" if variant else method
+
+
+def variant_text(variant: Variant) -> str:
+    """The variant alone, as in a label (CSV column ``variant``; empty for a plain run)."""
+    return ", ".join(f"{LABELS[key]}={text}" for key, text in variant)
