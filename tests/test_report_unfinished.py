@@ -87,6 +87,9 @@ def test_every_table_names_the_unfinished_runs(root):
         assert line in lines
     assert captions.UNFINISHED_LINE in lines
     assert f"unfinished: {ENV} {DGCRL} seed 6" not in text  # finished
+    code, text = table(root, "--layout", "curriculum")
+    assert f"unfinished: {ENV} {DGCRL} seed 14: 2 of 3 tasks done, task 3 missing" not in text
+    assert f"Not in this layout: {ENV} {DGCRL}" in text  # the layout shows no row of these runs
 
 
 def test_ap_and_forgetting_use_the_finished_runs_and_say_so(root):

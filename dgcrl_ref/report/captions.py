@@ -1,11 +1,12 @@
 """The sentences printed with every table: unit, options, bold rule, ceiling sets, comparison,
-unfinished runs."""
+unfinished runs, the published values and the rows a layout leaves out."""
 from __future__ import annotations
 
 from dgcrl_ref.report.cells import Row
 from dgcrl_ref.report.improvement import CANDIDATE
 from dgcrl_ref.report.rows import Report
 from dgcrl_ref.report.settings import CONFIDENCE, FORGETTING_READINGS, FT_CEILINGS, Settings
+from dgcrl_ref.report.text import PAPER_LABEL
 
 
 def _counted(counts, word: str) -> str:
@@ -45,6 +46,7 @@ def options_line(report: Report) -> str:
 
 
 BOLD_LINE = "Bold: best point estimate per env and column (forgetting: lowest)."
+LAYOUT_BOLD_LINE = "Bold: best point estimate per env and metric (forgetting: lowest)."
 
 
 def ceiling_lines(report: Report) -> list[str]:
@@ -87,3 +89,24 @@ def no_candidate_lines(report: Report) -> list[str]:
             lines.append(f"No P({CANDIDATE} > method) for {env}: it has no plain {CANDIDATE} runs "
                          f"(only {', '.join(row.label for row in mine)}).")
     return lines
+
+
+NAIVE_LINE = ("The paper's Naive is a policy-gradient method (LLIRL's code base); our naive is one "
+              "TD3 agent trained through all tasks, the learner of dgcrl.")
+
+
+def paper_lines(report: Report, naive_shown: bool) -> list[str]:
+    """What the published values are, and the Naive caveat when a naive row shows one."""
+    paper = report.paper
+    line = (f"{PAPER_LABEL}: the published values (Yang et al., DGCRL), IQM over {paper.seeds} "
+            f"seeds with a 95% stratified bootstrap interval where printed, as printed "
+            f"({paper.decimals} decimals); the authors' code, tasks and settings.")
+    return [line, NAIVE_LINE] if naive_shown else [line]
+
+
+def left_out_line(rows: list[Row]) -> list[str]:
+    """The rows a layout does not show (``--layout methods`` shows them)."""
+    if not rows:
+        return []
+    return [f"Not in this layout: {'; '.join(f'{row.env} {row.label}' for row in rows)} "
+            "(--layout methods shows every row)."]

@@ -5,6 +5,7 @@ from dataclasses import dataclass, field
 
 from dgcrl_ref.report.cells import IS_REFERENCE, NO_REFERENCE, Cell, Row, iqm_cell
 from dgcrl_ref.report.improvement import build_improvements
+from dgcrl_ref.report.paper import Published, load_published
 from dgcrl_ref.report.runs import REFERENCE, Run, groups
 from dgcrl_ref.report.scores import per_task_scores, planned_tasks, sample_of
 from dgcrl_ref.report.settings import Settings
@@ -65,6 +66,8 @@ class Report:
     ceiling_notes: dict[str, str] = field(default_factory=dict)
     #: The distinct numbers of tasks the runs were started for, sorted.
     task_counts: tuple[int, ...] = ()
+    #: With ``--paper``: the published values (:func:`~dgcrl_ref.report.paper.load_published`).
+    paper: Published | None = None
 
 
 def build_report(runs: list[Run], settings: Settings = Settings()) -> Report:
@@ -77,4 +80,5 @@ def build_report(runs: list[Run], settings: Settings = Settings()) -> Report:
         build_improvements(runs, settings, scores),
         notes,
         tuple(sorted({run.tasks for run in runs})),
+        load_published() if settings.paper else None,
     )

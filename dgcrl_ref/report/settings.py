@@ -1,6 +1,7 @@
-"""What the report computes: the aggregation unit, the FT ceiling and the forgetting reading.
+"""What the report computes and shows: the aggregation unit, the FT ceiling, the forgetting
+reading, the table layout and whether the paper's values stand beside ours.
 
-Each option's choices with the sentence that the tables print about it (SPEC section 4).
+Each option's choices with the sentence that the tables or the help print about it (SPEC section 4).
 """
 from __future__ import annotations
 
@@ -27,6 +28,15 @@ FORGETTING_READINGS = {
     "last-episode": "the last point of task i's learning curve (the authors' code)",
 }
 
+#: --layout: the methods table, or one of the paper's tables (dgcrl_ref.report.layouts).
+LAYOUTS = {
+    "methods": "one row per env and method or variant: AP, FT, forgetting, and P(dgcrl > row)",
+    "replay": "per env, the AP of itr, etr and dgcrl (the paper's replay baselines)",
+    "sensitivity": "per env, dgcrl with --demos 0.2, 0.6 and 1.0 (the paper's sensitivity study)",
+    "ablation-reset": "per env, dgcrl with --reset actor, critic and both (the paper's ablation)",
+    "curriculum": "per env, dgcrl with --curriculum released-code and paper",
+}
+
 
 @dataclass(frozen=True)
 class Settings:
@@ -37,13 +47,18 @@ class Settings:
     seed: int = 0
     ft_ceiling: str = "shared"
     forgetting: str = "evaluation"
+    layout: str = "methods"
+    #: Show the paper's published values beside ours (dgcrl_ref.report.paper).
+    paper: bool = False
 
     def __post_init__(self) -> None:
         for name, choices in (("unit", UNITS), ("ft_ceiling", FT_CEILINGS),
-                              ("forgetting", FORGETTING_READINGS)):
+                              ("forgetting", FORGETTING_READINGS), ("layout", LAYOUTS)):
             if getattr(self, name) not in choices:
                 raise ValueError(f"{name} must be one of {', '.join(choices)}, got {getattr(self, name)!r}")
         if isinstance(self.reps, bool) or not isinstance(self.reps, int) or self.reps < 1:
             raise ValueError(f"reps must be a positive integer, got {self.reps!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if not isinstance(self.paper, bool):
+            raise ValueError(f"paper must be True or False, got {self.paper!r}")

@@ -1,13 +1,18 @@
-"""The text of cells and tables: numbers, bold, markdown, LaTeX, CSV cells."""
+"""The text of cells and tables shared by every layout: numbers, bold, markdown, LaTeX, CSV cells."""
 from __future__ import annotations
 
 import numpy as np
 
 from dgcrl_ref.report.cells import HIGHER_IS_BETTER, SINGLE_SEED, Cell
+from dgcrl_ref.report.paper import Value
 
 TITLES = {"ap": "AP", "ft": "FT", "forgetting": "Forgetting"}
 #: Probabilities are shown with 3 decimals (they lie in [0, 1]).
 PROBABILITY_DECIMALS = 3
+#: A published metric the paper's table does not print (the replay table: AP only).
+NOT_PUBLISHED = "not published"
+#: The label of the line holding the published values.
+PAPER_LABEL = "paper (Yang et al.)"
 
 
 def decimals(cells: list[Cell]) -> int:
@@ -27,6 +32,15 @@ def cell_text(cell: Cell, digits: int) -> str:
     else:
         interval = f"{cell.bounds[0]:.{digits}f}, {cell.bounds[1]:.{digits}f}"
     return " ".join(part for part in (f"{cell.point:.{digits}f} [{interval}]", cell.note) if part)
+
+
+def published_text(value: Value | None, digits: int) -> str:
+    """A published number as printed (``digits`` decimals), with its interval where it has one."""
+    if value is None:
+        return NOT_PUBLISHED
+    if value.low is None:
+        return f"{value.value:.{digits}f}"
+    return f"{value.value:.{digits}f} [{value.low:.{digits}f}, {value.high:.{digits}f}]"
 
 
 def best(entries: list[tuple[object, str, Cell]]) -> set:
@@ -66,10 +80,21 @@ def latex_table(header: list[str], align: str, rows: list[list[str]]) -> list[st
             *body, r"\hline", r"\end{tabular}"]
 
 
-def csv_cells(cell: Cell) -> list:
-    """Point, lower, upper, note at full precision (empty numbers where n/a)."""
+def csv_cells(cell: Cell | None, missing: str) -> list:
+    """Point, lower, upper, note at full precision (empty numbers where n/a; ``missing``: the
+    note of an absent cell)."""
+    if cell is None:
+        return ["", "", "", missing]
     if cell.point is None:
         return ["", "", "", cell.note]
     if cell.bounds is None:
         return [repr(cell.point), "", "", " ".join(filter(None, (f"interval {SINGLE_SEED}", cell.note)))]
     return [repr(cell.point), repr(cell.bounds[0]), repr(cell.bounds[1]), cell.note]
+
+
+def csv_published(value: Value | None) -> list:
+    """Value, low, high of a published number (empty where not published or not printed)."""
+    if value is None:
+        return ["", "", ""]
+    return [repr(value.value), "" if value.low is None else repr(value.low),
+            "" if value.high is None else repr(value.high)]
