@@ -1,9 +1,12 @@
-"""The sentences printed with every table: unit, options, bold rule, ceiling sets, comparison."""
+"""The sentences printed with every table: unit, options, bold rule, ceiling sets, comparison,
+unfinished runs, the published values and the rows a layout leaves out."""
 from __future__ import annotations
 
+from dgcrl_ref.report.cells import Row
 from dgcrl_ref.report.improvement import CANDIDATE
 from dgcrl_ref.report.rows import Report
 from dgcrl_ref.report.settings import CONFIDENCE, FORGETTING_READINGS, FT_CEILINGS, Settings
+from dgcrl_ref.report.text import PAPER_LABEL
 
 
 def _counted(counts, word: str) -> str:
@@ -43,6 +46,7 @@ def options_line(report: Report) -> str:
 
 
 BOLD_LINE = "Bold: best point estimate per env and column (forgetting: lowest)."
+LAYOUT_BOLD_LINE = "Bold: best point estimate per env and metric (forgetting: lowest)."
 
 
 def ceiling_lines(report: Report) -> list[str]:
@@ -50,9 +54,59 @@ def ceiling_lines(report: Report) -> list[str]:
     return [f"FT ceiling of {env} shared by: {runs}." for env, runs in report.ceiling_notes.items()]
 
 
+def ceiling_cell(report: Report, env: str) -> str:
+    """The CSV column ``ft_ceiling`` of an env: the ceiling, and the runs sharing it."""
+    shared = report.ceiling_notes.get(env)
+    return ceiling_text(report.settings) + (f" Shared by: {shared}." if shared else "")
+
+
 def improvement_line(report: Report) -> str:
     resampled = "both methods' seeds resampled independently"
-    return (f"P({CANDIDATE} > method), the probability of improvement (Agarwal et al. 2021): "
-            "P(X > Y) + P(X = Y)/2 for one run of each method, averaged over the score columns; "
-            f"forgetting: P({CANDIDATE}'s forgetting < the method's). Same scores as above; "
+    return (f"P({CANDIDATE} > method), the probability of improvement (Agarwal et al. 2021) of "
+            f"plain {CANDIDATE} over each other row of its env, variants included: P(X > Y) + "
+            "P(X = Y)/2 for one run of each, averaged over the score columns; forgetting: "
+            f"P({CANDIDATE}'s forgetting < the row's). Same scores as above; "
             f"{_interval(report, resampled)}.")
+
+
+UNFINISHED_LINE = ("Unfinished runs (no results.npz; read from their verified checkpoints) have no "
+                   "p_i(T) yet: AP and forgetting are over the finished runs, FT over the tasks "
+                   "finished by both a run and its reference.")
+
+
+def unfinished_lines(rows: list[Row]) -> list[str]:
+    """The explanation and one line per unfinished run of ``rows`` (none if all finished)."""
+    lines = [f"unfinished: {row.env} {row.label} {note}" for row in rows for note in row.unfinished]
+    return [UNFINISHED_LINE, *lines] if lines else []
+
+
+def no_candidate_lines(report: Report) -> list[str]:
+    """Envs with dgcrl variants but no plain dgcrl runs: nothing to compare the other rows with."""
+    lines = []
+    for env in sorted({row.env for row in report.rows}):
+        mine = [row for row in report.rows if (row.env, row.method) == (env, CANDIDATE)]
+        if mine and all(row.variant for row in mine):
+            lines.append(f"No P({CANDIDATE} > method) for {env}: it has no plain {CANDIDATE} runs "
+                         f"(only {', '.join(row.label for row in mine)}).")
+    return lines
+
+
+NAIVE_LINE = ("The paper's Naive is a policy-gradient method (LLIRL's code base); our naive is one "
+              "TD3 agent trained through all tasks, the learner of dgcrl.")
+
+
+def paper_lines(report: Report, naive_shown: bool) -> list[str]:
+    """What the published values are, and the Naive caveat when a naive row shows one."""
+    paper = report.paper
+    line = (f"{PAPER_LABEL}: the published values (Yang et al., DGCRL), IQM over {paper.seeds} "
+            f"seeds with a 95% stratified bootstrap interval where printed, as printed "
+            f"({paper.decimals} decimals); the authors' code, tasks and settings.")
+    return [line, NAIVE_LINE] if naive_shown else [line]
+
+
+def left_out_line(rows: list[Row]) -> list[str]:
+    """The rows a layout does not show (``--layout methods`` shows them)."""
+    if not rows:
+        return []
+    return [f"Not in this layout: {'; '.join(f'{row.env} {row.label}' for row in rows)} "
+            "(--layout methods shows every row)."]
