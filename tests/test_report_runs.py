@@ -30,8 +30,10 @@ def test_report_table_on_real_runs(run_root, tmp_path, capsys):
         assert method in table
     assert "navigation-v3" in table
     assert "**" in table  # best value per column in bold
-    assert ("No P(dgcrl > method) for navigation-v3: it has no plain dgcrl runs "
-            "(only dgcrl [demos=v3, hidden=16x16]).") in table.splitlines()
+    # Every run shares the session's small networks and demonstration set: said once, and
+    # those runs are the env's plain ones, so the comparison table is there.
+    assert "All navigation-v3 runs that take these settings have demos=v3, hidden=16x16." in table
+    assert "P(dgcrl > method)" in table and "dgcrl [" not in table
     assert (tmp_path / "table_returns.png").is_file() and (tmp_path / "table_returns.pdf").is_file()
 
 
@@ -49,10 +51,9 @@ def test_every_option_works_on_real_runs(run_root, tmp_path):
         assert report.main([str(run_root), "--format", "csv", "--out", str(out), "--reps", "20",
                             "--plot-dir", str(tmp_path / "figs"), *options]) == 0
         rows = list(csv.DictReader(io.StringIO(out.read_text())))
-        # Small networks and the session's demonstration set: variants of every learning method.
-        assert [(r["section"], r["method"], r["variant"]) for r in rows] == [
-            ("IQM", "dgcrl", "demos=v3, hidden=16x16"), ("IQM", "itr", "demos=v3"),
-            ("IQM", "naive", "hidden=16x16"), ("IQM", "reference", "")]
+        # Small networks and the session's demonstration set are shared by every run: no variants.
+        iqm = [(r["section"], r["method"], r["variant"]) for r in rows if r["section"] == "IQM"]
+        assert iqm == [("IQM", m, "") for m in ("dgcrl", "itr", "naive", "reference")]
         numbers = [r[f"{m}{part}"] for r in rows for m in ("ap", "ft", "forgetting")
                    for part in ("", "_lower", "_upper")]
         assert all(math.isfinite(float(v)) for v in numbers if v != "")

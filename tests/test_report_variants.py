@@ -171,3 +171,14 @@ def test_two_references_of_one_seed(tmp_path, capsys):
     err = capsys.readouterr().err
     assert "two reference runs of env=navigation-v1 seed=6: " in err
     assert "one reference per env and seed; references have no variants" in err
+
+
+def test_context_shared_by_an_env_is_no_variant_but_study_settings_stay():
+    from dgcrl_ref.report.variants import shared_context
+
+    demos, actor = ("demos", "paper-level"), ("reset", "actor")
+    entries = {"navigation-v3": [("dgcrl", (demos,)), ("dgcrl", (actor, demos)), ("itr", (demos,)),
+                                 ("naive", ()), ("reference", ())],
+               "navigation-v1": [("dgcrl", (actor,)), ("dgcrl", (actor,))],  # a study, not context
+               "navigation-v2": [("dgcrl", (demos,)), ("itr", ())]}  # not shared: stays a variant
+    assert shared_context(entries) == {"navigation-v3": (demos,)}

@@ -49,6 +49,11 @@ BOLD_LINE = "Bold: best point estimate per env and column (forgetting: lowest)."
 LAYOUT_BOLD_LINE = "Bold: best point estimate per env and metric (forgetting: lowest)."
 
 
+def context_lines(runs_context: dict[str, str]) -> list[str]:
+    """One line per env whose runs share context settings (they are not repeated in labels)."""
+    return [f"All {env} runs that take these settings have {text}." for env, text in runs_context.items()]
+
+
 def ceiling_lines(report: Report) -> list[str]:
     """With the shared ceiling, one line per env naming the runs that formed it."""
     return [f"FT ceiling of {env} shared by: {runs}." for env, runs in report.ceiling_notes.items()]

@@ -66,6 +66,7 @@ def _text_lines(report: Report, bold, escape) -> list[list[str]]:
 def _notes(report: Report) -> list[str]:
     shown = [row for line in layouts.layout_lines(report) for row in line.rows if row]
     notes = [captions.LAYOUT_BOLD_LINE]
+    notes += captions.context_lines(report.context)
     notes += captions.ceiling_lines(report) if "ft" in _columns(report)[1] else []
     notes += captions.paper_lines(report, naive_shown=False) if report.paper is not None else []
     return notes + captions.unfinished_lines(shown) + captions.left_out_line(layouts.left_out(report))

@@ -10,6 +10,7 @@ from dgcrl_ref.report.runs import REFERENCE, Run, groups
 from dgcrl_ref.report.scores import per_task_scores, planned_tasks, sample_of
 from dgcrl_ref.report.settings import Settings
 from dgcrl_ref.report.transfer import shared_ceiling_notes
+from dgcrl_ref.report.variants import variant_text
 from dgcrl_ref.report.unfinished import NO_FINISHED_RUN, missing_of
 
 
@@ -68,6 +69,8 @@ class Report:
     task_counts: tuple[int, ...] = ()
     #: With ``--paper``: the published values (:func:`~dgcrl_ref.report.paper.load_published`).
     paper: Published | None = None
+    #: env -> its runs' shared context settings as label text (``demos=paper-level``).
+    context: dict[str, str] = field(default_factory=dict)
 
 
 def build_report(runs: list[Run], settings: Settings = Settings()) -> Report:
@@ -81,4 +84,5 @@ def build_report(runs: list[Run], settings: Settings = Settings()) -> Report:
         notes,
         tuple(sorted({run.tasks for run in runs})),
         load_published() if settings.paper else None,
+        {run.env: variant_text(run.context) for run in runs if run.context},
     )

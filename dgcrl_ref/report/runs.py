@@ -8,6 +8,8 @@ make a variant (:mod:`~dgcrl_ref.report.variants`); ``results.npz``: ``learning_
 """
 from __future__ import annotations
 
+import dataclasses
+
 import os
 from dataclasses import dataclass
 from pathlib import Path
@@ -18,7 +20,7 @@ from dgcrl_ref.checkpoint import LATEST
 from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.report import unfinished
 from dgcrl_ref.report.files import ReportError, arrays_of, finite, read
-from dgcrl_ref.report.variants import REFERENCE, Variant, label, variant_of
+from dgcrl_ref.report.variants import REFERENCE, Variant, label, shared_context, variant_of
 
 __all__ = ["REFERENCE", "ReportError", "Run", "find_run_dirs", "groups", "load_run", "load_runs"]
 
@@ -40,6 +42,8 @@ class Run:
     #: N, the tasks the run was started for.
     tasks: int
     variant: Variant = ()
+    #: Context settings shared by every run of the env that uses them (not part of the label).
+    context: Variant = ()
 
     @property
     def finished(self) -> bool:
@@ -133,6 +137,15 @@ def load_run(path: Path) -> Run:
                variant)
 
 
+def _without_shared_context(runs: list[Run]) -> list[Run]:
+    by_env: dict[str, list] = {}
+    for run in runs:
+        by_env.setdefault(run.env, []).append((run.method, run.variant))
+    shared = shared_context(by_env)
+    return [dataclasses.replace(run, variant=tuple(kv for kv in run.variant if kv not in shared.get(run.env, ())),
+                                context=shared.get(run.env, ())) for run in runs]
+
+
 def _duplicate(run: Run, other: Path) -> ReportError:
     if run.method == REFERENCE:
         return ReportError(
@@ -143,8 +156,12 @@ def _duplicate(run: Run, other: Path) -> ReportError:
 
 
 def load_runs(paths) -> list[Run]:
-    """Load every run under ``paths``; two runs of one (env, method, variant, seed) are an error."""
-    runs = [load_run(path) for path in find_run_dirs(paths)]
+    """Load every run under ``paths``; two runs of one (env, method, variant, seed) are an error.
+
+    Context settings that every run of an env shares (:func:`variants.shared_context`) leave
+    the runs' variants and go to their ``context``, so the env's plain runs are those of the
+    comparison (e.g. all started from ``--demos paper-level``)."""
+    runs = _without_shared_context([load_run(path) for path in find_run_dirs(paths)])
     seen: dict[tuple, Path] = {}
     for run in runs:
         if run.key in seen:

@@ -56,7 +56,7 @@ def _naive_shown(report: Report) -> bool:
 
 def _notes(report: Report) -> tuple[list[str], list[str]]:
     """The lines under the IQM table and under the comparison table."""
-    under_main = [captions.BOLD_LINE, *captions.ceiling_lines(report)]
+    under_main = [captions.BOLD_LINE, *captions.context_lines(report.context), *captions.ceiling_lines(report)]
     if report.paper is not None:
         under_main += captions.paper_lines(report, _naive_shown(report))
     under_main += captions.unfinished_lines(report.rows)

@@ -27,6 +27,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from dgcrl_ref.config import DEFAULTS as RUN_DEFAULTS
 from dgcrl_ref.config import OPTIONS_BY_METHOD
 from dgcrl_ref.initial_demos import shipped_demos_dir
 from dgcrl_ref.learner import TD3Config
@@ -40,12 +41,16 @@ LABELS = {
     "td3.dtype": "dtype", "td3.hidden": "hidden",
 }
 _TD3 = TD3Config()
-#: The defaults of resolve_config (dgcrl_ref.config), as label text; naive's reset is "none".
+#: The defaults of resolve_config (dgcrl_ref.config.DEFAULTS), as label text; naive's reset is "none".
 DEFAULTS = {
-    "reset": "both", "demo_fraction": "1", "curriculum": "released-code", "beta_schedule": "paper",
-    "noise_schedule": "constant", "demos": None, "backend": "numpy", "td3.dtype": _TD3.dtype,
+    **{key: RUN_DEFAULTS[key] for key in ("reset", "curriculum", "beta_schedule", "noise_schedule",
+                                          "demos", "backend")},
+    "demo_fraction": f"{RUN_DEFAULTS['demo_fraction']:g}", "td3.dtype": _TD3.dtype,
     "td3.hidden": "x".join(map(str, _TD3.hidden)),
 }
+#: Settings that describe a whole comparison rather than a study: where every run of an env that
+#: uses one has the same value, it is said once under the table, not in every label.
+CONTEXT = ("demos", "backend", "td3.dtype", "td3.hidden", "beta_schedule", "noise_schedule")
 #: Variant -> a tuple of (config.json key, label text) pairs, in LABELS order.
 Variant = tuple[tuple[str, str], ...]
 
@@ -108,3 +113,20 @@ def label(method: str, variant: Variant) -> str:
 def variant_text(variant: Variant) -> str:
     """The variant alone, as in a label (CSV column ``variant``; empty for a plain run)."""
     return ", ".join(f"{LABELS[key]}={text}" for key, text in variant)
+
+
+def shared_context(variants_by_env: dict[str, list[tuple[str, Variant]]]) -> dict[str, Variant]:
+    """Per env, the :data:`CONTEXT` settings (key, text) that every non-reference run using the
+    key shares: the env's common context (e.g. every run started from ``demos=paper-level``).
+    ``variants_by_env``: env -> (method, variant) of each of its runs."""
+    shared = {}
+    for env, entries in variants_by_env.items():
+        common = []
+        for key in CONTEXT:
+            users = [dict(v).get(key) for method, v in entries if key in _used_by(method)]
+            if users and users[0] is not None and all(u == users[0] for u in users):
+                common.append((key, users[0]))
+        if common:
+            shared[env] = tuple(common)
+    return shared
+
