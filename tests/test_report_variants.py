@@ -147,12 +147,12 @@ def test_unfinished_on_one_side_of_a_comparison(tmp_path):
 
 def test_without_plain_dgcrl_there_is_no_comparison(tmp_path, capsys):
     for seed in SEEDS[:2]:
-        write_run(tmp_path, ENV, "dgcrl", seed, settings={"td3": {"hidden": [8]}})
+        write_run(tmp_path, ENV, "dgcrl", seed, settings={"reset": "actor"})
         write_run(tmp_path, ENV, "itr", seed)
     assert report.main([str(tmp_path), "--reps", "20"]) == 0
     out = capsys.readouterr().out
     assert "| P(dgcrl > method)" not in out and "\n| navigation-v1 | itr |" in out
-    assert (f"No P(dgcrl > method) for {ENV}: it has no plain dgcrl runs (only dgcrl [hidden=8])."
+    assert (f"No P(dgcrl > method) for {ENV}: it has no plain dgcrl runs (only dgcrl [reset=actor])."
             in out.splitlines())
 
 
