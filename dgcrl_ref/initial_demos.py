@@ -22,16 +22,16 @@ import numpy as np
 
 import dgcrl_ref  # noqa: F401  (registers the environments)
 from dgcrl_ref import commandline
-from dgcrl_ref.curriculum import reset_learner, training_episode
+from dgcrl_ref.curriculum import evaluate_agent, reset_learner, training_episode
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.io import unwritable_reason
 from dgcrl_ref.learner import action_bound, check_device, make_learner
-from dgcrl_ref.presets import DEFAULT_TASK_SEED, PRESETS, get_preset
+from dgcrl_ref.presets import DEFAULT_TASK_SEED, EVALUATION_TASK_SEED, PRESETS, get_preset
 from dgcrl_ref.progress import Progress
 from dgcrl_ref.provenance import versions
 from dgcrl_ref.replay import ReplayBuffer
 from dgcrl_ref.repository import Repository
-from dgcrl_ref.rollout import run_episode
+from dgcrl_ref.rollout import run_episode, zero_policy
 
 
 SHIPPED_SETS = ("default", "paper-level")
@@ -49,6 +49,8 @@ def shipped_demos_dir(env: str, name: str = "default") -> Path:
 
 
 PROG = "python -m dgcrl_ref build-demos"
+QUALITY_TASKS = 50
+"""Evaluation tasks a set's quality is measured on: the protocol's N (the paper's section 5)."""
 DEFAULT_EPISODES = 10
 """Training episodes per default task: the paper's "short budget" is not given (our choice)."""
 
@@ -85,6 +87,21 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
                 repository.add(evaluation.actions, "initial", k, e, best)
             progress.episode(seed, k, K, e, episodes, 0, evaluation.ret)
     return repository
+
+
+def measure_quality(env_name: str, repository: Repository) -> dict:
+    """The set's quality as the paper measures it: ITR's AP, the mean over the evaluation tasks
+    (50, :data:`EVALUATION_TASK_SEED`) of the best demonstration's return, zero actions once a
+    sequence ends (SPEC.md section 3, ITR) -- exactly what ``--method itr`` reports."""
+    preset = get_preset(env_name)
+    env = gym.make(preset.env_id)
+    continuation = zero_policy(repository.act_dim)
+    returns = []
+    for task in preset.sample_tasks(QUALITY_TASKS, EVALUATION_TASK_SEED):
+        env.unwrapped.set_task(task)
+        returns.append(evaluate_agent(env, continuation, repository))
+    return {"itr_ap": float(np.mean(returns)), "demonstrations": len(repository),
+            "evaluation_tasks": QUALITY_TASKS, "task_seed": EVALUATION_TASK_SEED}
 
 
 def _parser() -> commandline.ArgumentParser:
@@ -133,9 +150,10 @@ def _main(argv: list[str]) -> int:
     repo = build_initial_repository(args.env, args.episodes, args.seed, args.tasks, args.backend, progress)
     repo.provenance.update(command=f"{PROG} {shlex.join(argv)}",
                            build_time_s=round(time.monotonic() - started, 1))
+    repo.quality = measure_quality(args.env, repo)
     repo.save(out)
     progress.message(f"{len(repo)} demonstrations from {K} default tasks in "
-                     f"{time.monotonic() - started:.0f} s -> {out}")
+                     f"{repo.provenance['build_time_s']:.0f} s, ITR AP {repo.quality['itr_ap']:.3f} -> {out}")
     return 0
 
 

@@ -64,6 +64,8 @@ class Repository:
         self._demos: list[Demonstration] = []
         self.provenance: dict = {}
         """How the repository was made (command, budget, library versions); saved as JSON."""
+        self.quality: dict = {}
+        """Measured quality of an initial set (its ITR AP on the evaluation tasks); saved as JSON."""
         self._padded: tuple[np.ndarray, np.ndarray] | None = None
 
     def __len__(self) -> int:
@@ -152,6 +154,7 @@ class Repository:
             "count": len(self),
             "sources": [d.source for d in self._demos],
             **({"provenance": self.provenance} if self.provenance else {}),
+            **({"quality": self.quality} if self.quality else {}),
         })
 
     @classmethod
@@ -173,7 +176,7 @@ class Repository:
         meta = _checked_meta(meta_path, load_json(meta_path))
         arrays = _checked_arrays(arrays_path, load_npz(arrays_path), meta)
         repo = cls(meta["act_dim"], meta["horizon"])
-        repo.provenance = meta.get("provenance", {})
+        repo.provenance, repo.quality = meta.get("provenance", {}), meta.get("quality", {})
         for i in range(meta["count"]):
             try:
                 repo.add(arrays["actions"][i, : int(arrays["lengths"][i])], meta["sources"][i],
@@ -195,8 +198,9 @@ def _checked_meta(path: Path, meta) -> dict:
     sources = meta.get("sources")
     if not isinstance(sources, list) or len(sources) != meta["count"]:
         raise ValueError(f"{path}: 'sources' must be a list of {meta['count']} entries")
-    if not isinstance(meta.get("provenance", {}), dict):
-        raise ValueError(f"{path}: 'provenance' must be an object")
+    for key in ("provenance", "quality"):
+        if not isinstance(meta.get(key, {}), dict):
+            raise ValueError(f"{path}: {key!r} must be an object")
     return meta
 
 

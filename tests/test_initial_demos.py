@@ -3,7 +3,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from dgcrl_ref.initial_demos import DEFAULT_EPISODES, build_initial_repository, shipped_demos_dir
+from dgcrl_ref.initial_demos import (DEFAULT_EPISODES, build_initial_repository, measure_quality,
+                                    shipped_demos_dir)
 from dgcrl_ref.presets import DEFAULT_TASK_SEED, PRESETS
 from dgcrl_ref.provenance import differing_versions
 from dgcrl_ref.repository import Repository
@@ -85,3 +86,21 @@ def test_shipped_demonstrations_replay_to_their_stored_returns(env):
     continuation = zero_policy(repo.act_dim)  # never reached when the replay is exact
     replayed = [run_episode(gym_env, continuation, d.actions, d.length).ret for d in demos]
     assert replayed == [d.stored_return for d in demos]
+
+
+@pytest.mark.parametrize("env", list(PRESETS))
+def test_shipped_set_records_its_quality(env):
+    quality = shipped(env).quality
+    assert quality["evaluation_tasks"] == 50 and quality["demonstrations"] == len(shipped(env))
+    assert np.isfinite(quality["itr_ap"])
+
+
+@pytest.mark.parametrize("env", ["navigation-v1", "navigation-v2", "navigation-v3"])
+def test_recorded_quality_is_what_itr_measures(env):
+    """The ITR AP in repository.json is measure_quality's, to the bit (cheap on navigation; the
+    MuJoCo figures took 20-60 s each to measure and are checked when rebuilt)."""
+    repo = shipped(env)
+    note = versions_note(repo)
+    if note:
+        pytest.skip(f"quality not recomputed: {note}")
+    assert measure_quality(env, repo)["itr_ap"] == repo.quality["itr_ap"]

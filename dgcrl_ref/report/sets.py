@@ -1,0 +1,110 @@
+"""``python -m dgcrl_ref.report.sets SET_DIR ... --out BASE``: the cost-quality table and figure of
+initial demonstration sets.
+
+Each set's ``repository.json`` says what it cost (``provenance``: K default tasks, E training
+episodes on each, build time) and what it is worth (``quality``: its ITR AP on the 50 evaluation
+tasks, as ``python -m dgcrl_ref build-demos`` measures it). The table lists every set beside the
+paper's ITR AP (Yang et al., replay baselines); the figure draws ITR AP against the budget
+K x E (training episodes on default tasks), one panel per environment, the paper's ITR dashed.
+"""
+from __future__ import annotations
+
+import functools
+import sys
+from io import BytesIO
+from pathlib import Path
+
+from dgcrl_ref import commandline
+from dgcrl_ref.io import save_bytes
+from dgcrl_ref.report.files import ReportError
+from dgcrl_ref.report.paper import load_published
+from dgcrl_ref.repository import Repository
+
+PROG = "python -m dgcrl_ref.report.sets"
+
+
+def set_rows(paths) -> list[dict]:
+    """One row per set: env, K, E, budget K x E, demonstrations, build time, ITR AP, path."""
+    rows = []
+    for path in paths:
+        try:
+            repo = Repository.load(Path(path))
+        except (OSError, ValueError) as err:
+            raise ReportError(str(err)) from err
+        made, quality = repo.provenance, repo.quality
+        if not {"env", "tasks", "episodes"} <= made.keys() or "itr_ap" not in quality:
+            raise ReportError(f"{path}: no provenance (env, tasks, episodes) or quality (itr_ap): "
+                              "build it with python -m dgcrl_ref build-demos")
+        rows.append({"env": made["env"], "K": made["tasks"], "E": made["episodes"],
+                     "budget": made["tasks"] * made["episodes"], "demos": len(repo),
+                     "build_s": made.get("build_time_s"), "itr_ap": quality["itr_ap"],
+                     "path": str(path)})
+    return sorted(rows, key=lambda r: (r["env"], r["budget"], r["E"]))
+
+
+@functools.lru_cache(maxsize=None)
+def paper_itr(env: str) -> float | None:
+    """The paper's ITR AP for ``env`` (replay baselines table), None if it has none."""
+    entry = load_published().values.get(("replay", env, "itr"), {})
+    return entry["ap"].value if "ap" in entry else None
+
+
+def markdown(rows: list[dict]) -> str:
+    lines = ["| env | K default tasks | E episodes each | budget K x E | demonstrations | build time | "
+             "ITR AP | paper's ITR AP | set |", "|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+    for r in rows:
+        paper = paper_itr(r["env"])
+        build = "" if r["build_s"] is None else f"{r['build_s'] / 60:.1f} min"
+        lines.append(f"| {r['env']} | {r['K']} | {r['E']} | {r['budget']} | {r['demos']} | {build} | "
+                     f"{r['itr_ap']:.2f} | {'' if paper is None else f'{paper:.2f}'} | `{r['path']}` |")
+    return "\n".join(lines) + "\n"
+
+
+def plot(rows: list[dict], base: Path) -> list[Path]:
+    from matplotlib.figure import Figure
+
+    envs = sorted({r["env"] for r in rows})
+    fig = Figure(figsize=(3.2 * len(envs), 3.0), layout="constrained")
+    for ax, env in zip(fig.subplots(1, len(envs), squeeze=False)[0], envs):
+        mine = [r for r in rows if r["env"] == env]
+        for series, key, marker in (("K varies (E fixed)", "E", "o"), ("E varies (K fixed)", "K", "s")):
+            for fixed in sorted({r[key] for r in mine}):
+                points = sorted((r["budget"], r["itr_ap"]) for r in mine if r[key] == fixed)
+                if len(points) > 1:
+                    ax.plot(*zip(*points), marker=marker, label=f"{key}={fixed}")
+        ax.scatter([r["budget"] for r in mine], [r["itr_ap"] for r in mine], color="k", s=8, zorder=3)
+        if paper_itr(env) is not None:
+            ax.axhline(paper_itr(env), color="grey", linestyle="--", label="paper's ITR")
+        ax.set(title=env, xscale="log", xlabel="training episodes K x E", ylabel="ITR AP")
+        ax.legend(fontsize="x-small")
+    written = []
+    for suffix in (".png", ".pdf"):
+        buffer = BytesIO()
+        fig.savefig(buffer, format=suffix[1:], dpi=150)
+        save_bytes(base.with_name(base.name + suffix), buffer.getvalue())
+        written.append(base.with_name(base.name + suffix))
+    return written
+
+
+def _run(argv: list[str]) -> int:
+    p = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    p.add_argument("sets", nargs="+", type=Path, metavar="SET_DIR")
+    p.add_argument("--out", type=Path, help="BASE: writes BASE.md, BASE.png, BASE.pdf (default: the table to stdout)")
+    args = p.parse_args(argv)
+    rows = set_rows(args.sets)
+    table = markdown(rows)
+    if args.out is None:
+        sys.stdout.write(table)
+        return 0
+    save_bytes(args.out.with_name(args.out.name + ".md"), table.encode())
+    print("wrote " + ", ".join(map(str, [args.out.with_name(args.out.name + ".md"), *plot(rows, args.out)])),
+          file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    return commandline.run_command(PROG, lambda: _run(sys.argv[1:] if argv is None else argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,31 @@
+"""The cost-quality table and figure of initial sets, from sets that build-demos made."""
+import pytest
+
+from dgcrl_ref import initial_demos
+from dgcrl_ref.report import sets
+
+
+@pytest.fixture(scope="module")
+def two_sets(tmp_path_factory):
+    root = tmp_path_factory.mktemp("sets")
+    for k in (1, 2):
+        assert initial_demos.main(["navigation-v1", "--tasks", str(k), "--episodes", "1", "--quiet",
+                                   "--out", str(root / f"k{k}")]) == 0
+    return root
+
+
+def test_table_has_each_set_its_budget_quality_and_the_papers_itr(two_sets, tmp_path):
+    assert sets.main([str(two_sets / "k1"), str(two_sets / "k2"), "--out", str(tmp_path / "q")]) == 0
+    lines = (tmp_path / "q.md").read_text().splitlines()[2:]
+    assert [line.split(" | ")[1:4] for line in lines] == [["1", "1", "1"], ["2", "1", "2"]]
+    rows = sets.set_rows([two_sets / "k1", two_sets / "k2"])
+    assert all(f"{r['itr_ap']:.2f}" in line and "-30.20" in line for r, line in zip(rows, lines))
+    assert (tmp_path / "q.png").stat().st_size > 0 and (tmp_path / "q.pdf").is_file()
+
+
+def test_a_set_without_its_measurements_is_refused(capsys, tmp_path):
+    from dgcrl_ref.repository import Repository
+
+    Repository(2, 100).save(tmp_path / "bare")
+    assert sets.main([str(tmp_path / "bare")]) == 2
+    assert "no provenance" in capsys.readouterr().err
