@@ -11,7 +11,7 @@ OMP/OPENBLAS/MKL_NUM_THREADS set (NumPy's BLAS reads them only at import; torch 
 - numpy: NumPy TD3 updates per second,
 - torch: the torch backend's updates per second on CPU (if torch is installed),
 - matmul: the exact matrix products of the NumPy update (:func:`td3_gemms`), timed alone and
-  computed as the update computes them (:func:`dgcrl_ref.mlp.matmul_into`),
+  computed as the update computes them (:func:`dgcrl_ref.layers.matmul_into`),
 - optimizer: the update's Adam steps and Polyak averages alone (per update: one critic step,
   and every ``policy_delay``-th update one actor step and one Polyak average).
 
@@ -124,7 +124,7 @@ def _worker(args) -> float | tuple[float, float]:
     pools (OpenBLAS, OpenMP) spin-wait and would starve each other on few cores.
     The "rollout" part returns (act, env step) in seconds per call instead."""
     from dgcrl_ref.learner import TD3Config
-    from dgcrl_ref.mlp import matmul_into
+    from dgcrl_ref.layers import matmul_into
 
     rng = np.random.default_rng(0)
     config = TD3Config(hidden=tuple(args.hidden), layer_norm=args.layer_norm, dtype=args.dtype)

@@ -1,24 +1,23 @@
-"""A hand-written multilayer perceptron: forward and backward side by side.
+"""A hand-written multilayer perceptron: a chain of the layers of :mod:`dgcrl_ref.layers`.
 
 Layer order (the authors' TD3 networks; LayerNorm optional)::
 
     x -> Linear_0 -> [LayerNorm_0] -> ReLU -> ... -> Linear_{L-1} -> [LayerNorm_{L-1}] -> ReLU
       -> Linear_L -> head,   head(z) = max_action * tanh(z) (actor) or z (critic)
 
-Notation, one row per sample, B rows: ``h_{i-1}`` is the input of Linear_i (``h_{-1} = x``),
-``z_i = h_{i-1} W_i^T + b_i`` with ``W_i`` of shape (out, in) as in ``torch.nn.Linear``.
-Backward receives ``dL/dy`` for the output ``y`` and returns ``dL/dx`` on request; gradients
-w.r.t. the parameters are written (not accumulated) into :attr:`MLP.grads`.
+:meth:`MLP.forward` runs the layers' forwards in order and returns a new array y;
+:meth:`MLP.backward` takes dL/dy, runs the layers' backwards in reverse order through the
+activations of this network's latest forward, writes dL/dtheta into :attr:`MLP.grads` (written,
+not accumulated) and returns dL/dx on request.
 
 Every parameter lives in one flat 1-D buffer :attr:`MLP.params` (and every gradient in
-:attr:`MLP.grads`), in the order of :func:`param_layout`; the per-layer arrays are views into
-it. So Adam and the Polyak average are single vector operations, and several networks can share
+:attr:`MLP.grads`), in the order of :func:`param_layout`; each layer's arrays are views into it.
+So Adam and the Polyak average are single vector operations, and several networks can share
 one buffer (TD3's twin critics, one Adam over both).
 
-Intermediate activations are kept in work buffers preallocated per batch size, so the steady
-state allocates (almost) nothing. Consequence: the array returned by :meth:`MLP.forward` is a
-view of such a buffer, valid until the next ``forward`` of this network with the same batch
-size; ``backward`` uses the activations of the latest ``forward`` with that batch size.
+Speed, as an explicit opt-in: given a :class:`Workspace`, forward and backward write into the
+workspace's arrays, allocated once, instead of new ones (:class:`~dgcrl_ref.td3.NumpyTD3` does
+this in its updates); the results they return then belong to the workspace.
 """
 from __future__ import annotations
 
@@ -26,8 +25,7 @@ import math
 
 import numpy as np
 
-LAYER_NORM_EPS = 1e-5
-"""epsilon of torch.nn.LayerNorm's default, added to the variance."""
+from dgcrl_ref.layers import Layer, architecture
 
 
 def param_layout(sizes: tuple[int, ...], layer_norm: bool) -> list[tuple[str, tuple[int, ...]]]:
@@ -39,14 +37,8 @@ def param_layout(sizes: tuple[int, ...], layer_norm: bool) -> list[tuple[str, tu
     ``0.weight (400, 2), 0.bias, ln0.weight, ln0.bias, 1.weight (300, 400), 1.bias, ln1.weight,
     ln1.bias, 2.weight (2, 300), 2.bias``.
     """
-    layout = []
-    n_linear = len(sizes) - 1
-    for i in range(n_linear):
-        fan_in, fan_out = sizes[i], sizes[i + 1]
-        layout += [(f"{i}.weight", (fan_out, fan_in)), (f"{i}.bias", (fan_out,))]
-        if layer_norm and i < n_linear - 1:
-            layout += [(f"ln{i}.weight", (fan_out,)), (f"ln{i}.bias", (fan_out,))]
-    return layout
+    return [(f"{layer.name}.{name}", shape)
+            for layer in architecture(sizes, layer_norm) for name, shape in layer.params.items()]
 
 
 def num_params(sizes: tuple[int, ...], layer_norm: bool) -> int:
@@ -57,77 +49,33 @@ def num_params(sizes: tuple[int, ...], layer_norm: bool) -> int:
 def init_params(
     sizes: tuple[int, ...], layer_norm: bool, rng: np.random.Generator
 ) -> dict[str, np.ndarray]:
-    """PyTorch's default initialisation, drawn from ``rng`` in :func:`param_layout` order (float64).
-
-    ``nn.Linear.reset_parameters``: W and b ~ U(-1/sqrt(fan_in), 1/sqrt(fan_in)) (kaiming_uniform
-    with a = sqrt(5) gives exactly this bound for W). ``nn.LayerNorm``: gamma = 1, beta = 0.
-    """
-    params = {}
-    for name, shape in param_layout(sizes, layer_norm):
-        if name.startswith("ln"):
-            params[name] = np.ones(shape) if name.endswith("weight") else np.zeros(shape)
-        else:
-            fan_in = sizes[int(name.split(".")[0])]
-            bound = 1.0 / math.sqrt(fan_in)
-            params[name] = rng.uniform(-bound, bound, size=shape)
-    return params
+    """PyTorch's default initialisation of every layer, drawn from ``rng`` in :func:`param_layout`
+    order (float64); each layer's ``init`` says how."""
+    return {f"{layer.name}.{name}": value
+            for layer in architecture(sizes, layer_norm) for name, value in layer.init(rng).items()}
 
 
-def matmul_into(a: np.ndarray, b: np.ndarray, out: np.ndarray) -> np.ndarray:
-    """out = a @ b (broadcast over leading stack axes): every matrix product of the MLP.
+class Workspace:
+    """Arrays that forward and backward reuse from call to call, instead of allocating new ones.
 
-    A product with inner dimension 1 is an outer product (the critic's single output, in
-    backward: dL/dh = dz W with dz of shape (B, 1)). ``np.matmul`` runs a generic loop for it,
-    about 4x slower than ``np.multiply`` broadcasting (B, 1) against (1, n), which computes the
-    same single rounded product per element: the bits are identical.
-    """
-    if a.shape[-1] == 1:
-        return np.multiply(a, b, out=out)
-    return np.matmul(a, b, out=out)
-
-
-CACHED_BATCH_SIZES = 4
-"""Work buffers kept per network: the training batch, single observations, and a few others."""
-
-
-class _Work:
-    """Activations of one forward pass (and scratch for its backward) at one batch size.
-
-    ``lead`` is the leading shape of every activation: (B,) for one network, (k, B) for a stack.
-    Without ``trainable`` there is no backward to keep xhat for: LayerNorm's xhat and the ReLU
-    output share one buffer, so the affine step ``h = gamma xhat + beta`` runs in place (in-place
-    passes are ~2x faster than writing a second, cold array; the bits are the same).
+    Opt-in, for speed: pass the same workspace to :meth:`MLP.forward` and :meth:`MLP.backward`
+    and every activation, gradient and scratch array is written into an array the workspace
+    keeps, one per (layer, role), allocated on first use (and again if its shape changes).
+    In the steady state nothing is allocated, and the memory stays warm in the caches. The price:
+    an array returned by a call with a workspace is overwritten by the next call of the same
+    network with the same workspace, so copy what must outlive it. One workspace may serve
+    several networks (their layers are distinct keys).
     """
 
-    def __init__(
-        self, lead: tuple[int, ...], sizes: tuple[int, ...], layer_norm: bool, dtype: np.dtype, trainable: bool
-    ):
-        widths = sizes[1:-1]
-        self.x = None  # the latest input, referenced (not copied): dL/dW_0 needs it
-        self.h = [np.empty(lead + (w,), dtype) for w in widths]  # ReLU outputs
-        # np.maximum against a zero array is ~3x faster than against the scalar 0 (numpy 2.4).
-        self.zeros = [np.zeros(lead + (w,), dtype) for w in widths]
-        self.y = np.empty(lead + (sizes[-1],), dtype)
-        self.tanh = np.empty(lead + (sizes[-1],), dtype)
-        if layer_norm:
-            self.xhat = [np.empty(lead + (w,), dtype) for w in widths] if trainable else self.h
-            # Row statistics, and their (..., 1) views that broadcast along a row (made once:
-            # a fresh ``[..., None]`` view per use costs as much as a small ufunc call).
-            self.rstd = [np.empty(lead, dtype) for _ in widths]
-            self.row1 = [np.empty(lead, dtype) for _ in widths]
-            self.rstd_col = [r[..., None] for r in self.rstd]
-            self.row1_col = [r[..., None] for r in self.row1]
-        if not trainable:
-            return
-        self.dh = [np.empty(lead + (w,), dtype) for w in sizes[:-1]]  # dL/dh_{i-1} (dh[0]: dL/dx)
-        self.mask = [np.empty(lead + (w,), bool) for w in widths]  # h > 0
-        self.dz_out = np.empty(lead + (sizes[-1],), dtype)
-        self.dtanh = np.empty(lead + (sizes[-1],), dtype)
-        self.ones = np.ones(lead[-1], dtype)  # column sums: ones @ d
-        if layer_norm:
-            self.tmp = [np.empty(lead + (w,), dtype) for w in widths]
-            self.row2 = [np.empty(lead, dtype) for _ in widths]
-            self.row2_col = [r[..., None] for r in self.row2]
+    def __init__(self):
+        self._arrays: dict[tuple[Layer, str], np.ndarray] = {}
+
+    def array(self, key: tuple[Layer, str], shape: tuple[int, ...], dtype) -> np.ndarray:
+        """The array kept under ``key``, (re)allocated unless it has this shape."""
+        array = self._arrays.get(key)
+        if array is None or array.shape != shape:
+            array = self._arrays[key] = np.empty(shape, dtype)
+        return array
 
 
 class MLP:
@@ -148,8 +96,7 @@ class MLP:
             activation: :meth:`forward` takes x of shape (B, in) (the same input for all k)
             or (k, B, in) and returns (k, B, out).
         trainable: False for a network that is only evaluated (TD3's targets): no gradient
-            buffer, no backward, and its forward keeps no copy of LayerNorm's xhat (same
-            outputs, fewer passes).
+            buffer and no backward (so LayerNorm keeps no xhat).
 
     Why stacks: at small batches a pass is dominated by the cost per NumPy call, not by the
     arithmetic; a stack of k networks makes the same number of calls as one network. The
@@ -184,26 +131,14 @@ class MLP:
             raise ValueError(f"params and grads must be 1-D of length {n}")
         self.p = self._views(self.params)
         """name -> view of :attr:`params`, e.g. ``p["0.weight"]``."""
-        # Per-layer views, looked up once here rather than by name in every pass. Vectors are
-        # shaped to broadcast along the rows of a (B, width) or (k, B, width) activation.
-        row = (lambda v: v) if stack is None else (lambda v: v[:, None, :])
-        n_linear, n_hidden = len(self.sizes) - 1, len(self.sizes) - 2
-        self.W = [self.p[f"{i}.weight"] for i in range(n_linear)]
-        self.WT = [np.swapaxes(W, -1, -2) for W in self.W]  # x W^T as x @ WT
-        self.b = [row(self.p[f"{i}.bias"]) for i in range(n_linear)]
-        if layer_norm:
-            self.gamma = [row(self.p[f"ln{i}.weight"]) for i in range(n_hidden)]
-            self.beta = [row(self.p[f"ln{i}.bias"]) for i in range(n_hidden)]
-        if trainable:
-            self.g = self._views(self.grads)
-            """name -> view of :attr:`grads`."""
-            self.gW = [self.g[f"{i}.weight"] for i in range(n_linear)]
-            self.gb = [self.g[f"{i}.bias"] for i in range(n_linear)]
-            if layer_norm:
-                self.g_gamma = [self.g[f"ln{i}.weight"] for i in range(n_hidden)]
-                self.g_beta = [self.g[f"ln{i}.bias"] for i in range(n_hidden)]
-        self._inv_width = [np.full(w, 1.0 / w, self.dtype) for w in self.sizes[1:-1]]
-        self._work: dict[int, _Work] = {}
+        self.g = self._views(self.grads) if trainable else None
+        """name -> view of :attr:`grads` (None without ``trainable``)."""
+        self.layers = architecture(self.sizes, layer_norm, max_action)
+        for layer in self.layers:
+            p = {name: self.p[f"{layer.name}.{name}"] for name in layer.params}
+            g = {name: self.g[f"{layer.name}.{name}"] for name in layer.params} if trainable else None
+            layer.bind(p, g, self.dtype, stack is not None, trainable)
+        self._saved: list | None = None  # what the latest forward's layers keep for backward
 
     def _views(self, flat: np.ndarray) -> dict[str, np.ndarray]:
         layout = param_layout(self.sizes, self.layer_norm)
@@ -229,135 +164,38 @@ class MLP:
         """Named float64 copies of the parameters, PyTorch layout."""
         return {name: view.astype(np.float64) for name, view in self.p.items()}
 
-    def work(self, batch: int) -> _Work:
-        """The work buffers for this batch size (allocated on first use).
-
-        Only the :data:`CACHED_BATCH_SIZES` most recently used sizes are kept: guide selection
-        evaluates the actor on batches of every size up to the repository's, and keeping them
-        all grew a long run's memory past a gigabyte.
-        """
-        work = self._work.pop(batch, None)
-        if work is None:
-            lead = (batch,) if self.stack is None else (self.stack, batch)
-            work = _Work(lead, self.sizes, self.layer_norm, self.dtype, self.trainable)
-        self._work[batch] = work  # most recently used last
-        while len(self._work) > CACHED_BATCH_SIZES:
-            self._work.pop(next(iter(self._work)))
-        return work
-
-    # ----------------------------------------------------------------------------- forward
-    def forward(self, x: np.ndarray) -> np.ndarray:
+    def forward(self, x: np.ndarray, workspace: Workspace | None = None) -> np.ndarray:
         """y = head(Linear_L(h_{L-1})) for x of shape (B, in) (or (k, B, in)) and :attr:`dtype`.
 
-        Returns (B, out), or (k, B, out) for a stack: a work buffer (see the module docstring),
-        copy it to keep it.
+        Returns (B, out), or (k, B, out) for a stack: a new array, or with ``workspace`` that
+        workspace's (see :class:`Workspace`). x is read, never written; backward reads it again
+        (dW of Linear_0), so leave it unchanged until then.
         """
-        w = self.work(x.shape[-2])
-        w.x = x
+        saved = []
         h = x
-        for i in range(len(self.sizes) - 2):
-            h = self._hidden_forward(i, h, w)
-        y = w.y
-        matmul_into(h, self.WT[-1], y)
-        y += self.b[-1]
-        if self.max_action is not None:
-            np.tanh(y, out=w.tanh)
-            np.multiply(w.tanh, self.max_action, out=y)
-        return y
-
-    def _hidden_forward(self, i: int, h_prev: np.ndarray, w: _Work) -> np.ndarray:
-        """h_i = ReLU(LN(z_i)) or ReLU(z_i), z_i = h_{i-1} W_i^T + b_i."""
-        h = w.h[i]
-        z = w.xhat[i] if self.layer_norm else h
-        matmul_into(h_prev, self.WT[i], z)
-        z += self.b[i]
-        if self.layer_norm:
-            self._layer_norm_forward(i, z, w)
-            np.multiply(z, self.gamma[i], out=h)
-            h += self.beta[i]
-        np.maximum(h, w.zeros[i], out=h)
+        for layer in self.layers:
+            h, kept = layer.forward(h, workspace)
+            saved.append(kept)
+        self._saved = saved
         return h
 
-    def _layer_norm_forward(self, i: int, z: np.ndarray, w: _Work) -> None:
-        """In place z -> xhat = (z - mu) * rstd, the normalised part of LayerNorm.
-
-        mu = mean_j z_j, var = mean_j (z_j - mu)^2 (biased, two-pass, as torch),
-        rstd = 1 / sqrt(var + eps); LN(z) = gamma * xhat + beta. Row reductions are a gemv with
-        the vector 1/H and an einsum (no temporary), faster than ndarray.mean/var.
-        """
-        mu, rstd = w.row1[i], w.rstd[i]
-        np.matmul(z, self._inv_width[i], out=mu)
-        z -= w.row1_col[i]
-        np.einsum("...j,...j->...", z, z, out=rstd)
-        rstd *= 1.0 / z.shape[-1]
-        rstd += LAYER_NORM_EPS
-        np.sqrt(rstd, out=rstd)
-        np.reciprocal(rstd, out=rstd)
-        z *= w.rstd_col[i]
-
-    # ---------------------------------------------------------------------------- backward
     def backward(
-        self, dy: np.ndarray, param_grads: bool = True, input_grad: bool = False
+        self, dy: np.ndarray, param_grads: bool = True, input_grad: bool = False,
+        workspace: Workspace | None = None,
     ) -> np.ndarray | None:
-        """Back-propagate dL/dy (B, out) (or (k, B, out)) through the latest forward of batch size B.
+        """Back-propagate dL/dy (B, out) (or (k, B, out)) through this network's latest forward.
 
         With ``param_grads`` writes dL/dtheta into :attr:`grads`; with ``input_grad`` returns
-        dL/dx (B, in) (or each network's, (k, B, in)), a work buffer. Skipping what is not asked
-        for saves the gemms dL/dW (critic in the actor loss) and dL/dh_{-1} (everywhere else).
-
-        head: tanh: dz = dy * max_action * (1 - tanh^2); identity: dz = dy.
-        Linear:  dW = dz^T h_{i-1},  db = sum_rows dz,  dh_{i-1} = dz W.
+        dL/dx (B, in) (or each network's, (k, B, in)): a new array, or the workspace's. Skipping
+        what is not asked for saves the gemms dL/dW (critic in the actor loss) and dL/dx of
+        Linear_0 (everywhere else). dy is read, never written.
         """
         if not self.trainable:
             raise RuntimeError("backward() of an MLP constructed with trainable=False")
-        w = self.work(dy.shape[-2])
-        dz = dy
-        if self.max_action is not None:
-            dz, dtanh = w.dz_out, w.dtanh
-            np.multiply(dy, self.max_action, out=dz)
-            np.multiply(w.tanh, w.tanh, out=dtanh)
-            np.subtract(1, dtanh, out=dtanh)
-            dz *= dtanh
-        for i in range(len(self.sizes) - 2, -1, -1):
-            if param_grads:
-                h_prev = w.h[i - 1] if i > 0 else w.x
-                matmul_into(dz.swapaxes(-1, -2), h_prev, self.gW[i])
-                np.matmul(w.ones, dz, out=self.gb[i])  # column sums as gemv: fast
-            if i == 0 and not input_grad:
-                return None
-            dh = w.dh[i]
-            matmul_into(dz, self.W[i], dh)
-            if i == 0:
-                return dh
-            dz = self._hidden_backward(i - 1, dh, w, param_grads)
-        raise AssertionError("unreachable")
-
-    def _hidden_backward(self, i: int, dh: np.ndarray, w: _Work, param_grads: bool) -> np.ndarray:
-        """dL/dz_i from dL/dh_i, in place in ``dh``. ReLU: multiply by the mask h_i > 0."""
-        np.greater(w.h[i], 0, out=w.mask[i])
-        np.multiply(dh, w.mask[i], out=dh)
-        if self.layer_norm:
-            self._layer_norm_backward(i, dh, w, param_grads)
-        return dh
-
-    def _layer_norm_backward(self, i: int, d: np.ndarray, w: _Work, param_grads: bool) -> None:
-        """In place d = dL/dLN(z) -> dL/dz, and dL/dgamma, dL/dbeta (H = width, per row).
-
-        dgamma = sum_rows d * xhat,  dbeta = sum_rows d,  with g = d * gamma:
-        dz = rstd * (g - mean_j(g) - xhat * mean_j(g * xhat)).
-        """
-        xhat, m1, m2 = w.xhat[i], w.row1[i], w.row2[i]
-        if param_grads:
-            np.matmul(w.ones, d, out=self.g_beta[i])
-            np.einsum("...ij,...ij->...j", d, xhat, out=self.g_gamma[i])
-        d *= self.gamma[i]  # now g
-        rstd = w.rstd[i]
-        np.matmul(d, self._inv_width[i], out=m1)
-        m1 *= rstd
-        np.einsum("...j,...j->...", d, xhat, out=m2)
-        m2 *= rstd
-        m2 *= 1.0 / d.shape[-1]
-        d *= w.rstd_col[i]
-        np.multiply(xhat, w.row2_col[i], out=w.tmp[i])
-        d -= w.tmp[i]
-        d -= w.row1_col[i]
+        if self._saved is None:
+            raise RuntimeError("backward() needs a forward() first")
+        first, *rest = self.layers
+        d = dy
+        for layer, kept in zip(reversed(rest), reversed(self._saved[1:])):
+            d = layer.backward(d, kept, workspace, param_grads)
+        return first.backward(d, self._saved[0], workspace, param_grads, input_grad)

@@ -1,12 +1,7 @@
 """TD3 (Fujimoto, van Hoof & Meger 2018) on the hand-written NumPy MLP: the ``numpy`` backend.
 
-Networks (hidden widths and LayerNorm from :class:`~dgcrl_ref.learner.TD3Config`)::
-
-    actor   pi(s)      : obs_dim -> hidden -> act_dim, head max_action * tanh
-    critics Q1, Q2(s,a): obs_dim + act_dim (input concat(s, a)) -> hidden -> 1, identity head
-    targets pi', Q1', Q2': copies at initialisation, then Polyak averages
-
-One update (:meth:`NumpyTD3.update`), B transitions (s, a, r, s', d), d = terminated::
+Networks and parameter names: :mod:`dgcrl_ref.td3_params`. One update (:meth:`NumpyTD3.update`),
+B transitions (s, a, r, s', d), d = terminated, one method per equation::
 
     1. noise = clip(sigma_p * eps, -c, c) * max_action,  eps ~ N(0, 1) of shape (B, act_dim)
     2. a'    = clip(pi'(s') + noise, -max_action, max_action)
@@ -16,18 +11,10 @@ One update (:meth:`NumpyTD3.update`), B transitions (s, a, r, s', d), d = termin
          L_pi = -mean(Q1(s, pi(s))), gradient into the actor only; one Adam step on the actor;
          theta' <- (1 - tau) theta' + tau theta for pi, Q1, Q2 (critics after step 4)
 
-Parameter names (:meth:`NumpyTD3.get_params`, shared by every backend): ``"{net}.{param}"`` with
-``net`` one of ``actor, critic1, critic2, actor_target, critic1_target, critic2_target`` and
-``param`` as in :func:`dgcrl_ref.mlp.param_layout`: ``"{i}.weight"`` / ``"{i}.bias"`` for Linear
-``i`` (0 = first, len(hidden) = output; weight shape (out, in) as torch) and ``"ln{i}.weight"`` /
-``"ln{i}.bias"`` for the LayerNorm after hidden Linear ``i``. E.g. ``actor.0.weight``,
-``actor.ln0.weight``, ``critic2_target.2.bias``.
-
-:meth:`NumpyTD3.state_dict` adds, as arrays (float64 moments, int64 counts)::
-
-    actor_optimizer.exp_avg.{name}, actor_optimizer.exp_avg_sq.{name}   for each actor param
-    critic_optimizer.exp_avg.{name}, critic_optimizer.exp_avg_sq.{name} for critic1.*, critic2.*
-    actor_optimizer.step, critic_optimizer.step, update_counter
+The same update, written plainly with torch autograd, is ``dgcrl_torch.plain`` (read it first);
+``tests/test_td3.py`` holds the two to 1e-10 in float64. This one is built for speed: the twin
+critics (and their targets) are evaluated as one stacked network, and the networks write their
+activations into one :class:`~dgcrl_ref.mlp.Workspace`, reused by every update.
 
 Reset (:meth:`NumpyTD3.reset`): a part that is reset gets fresh weights from ``rng`` (actor
 first, then critic1, critic2), its targets copied and its Adam state zeroed. The update counter
@@ -36,72 +23,25 @@ on the same delay schedule as a fresh agent.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from dgcrl_ref.adam import CHUNK, Adam, blocks
 from dgcrl_ref.learner import Batch, TD3Config, add_exploration_noise, clip_in_place
-from dgcrl_ref.mlp import MLP, init_params, num_params, param_layout
-
-NETWORKS = ("actor", "critic1", "critic2", "actor_target", "critic1_target", "critic2_target")
-"""Network names, in the order of :meth:`NumpyTD3.get_params`."""
-
-
-def network_sizes(obs_dim: int, act_dim: int, hidden: tuple[int, ...]) -> dict[str, tuple[int, ...]]:
-    """Layer sizes (in, *hidden, out) of the actor and of each critic."""
-    return {"actor": (obs_dim, *hidden, act_dim), "critic": (obs_dim + act_dim, *hidden, 1)}
-
-
-def param_names(obs_dim: int, act_dim: int, config: TD3Config) -> dict[str, tuple[int, ...]]:
-    """Every exported parameter name -> shape, in :data:`NETWORKS` order."""
-    sizes = network_sizes(obs_dim, act_dim, config.hidden)
-    names = {}
-    for net in NETWORKS:
-        layout = param_layout(sizes["actor" if net.startswith("actor") else "critic"], config.layer_norm)
-        names.update({f"{net}.{name}": shape for name, shape in layout})
-    return names
-
-
-def check_param_names(params: dict[str, np.ndarray], expected: dict[str, tuple[int, ...]]) -> None:
-    """Refuse a parameter dict whose names are not exactly :func:`param_names` (KeyError)."""
-    missing, extra = expected.keys() - params.keys(), params.keys() - expected.keys()
-    if missing or extra:
-        raise KeyError(f"parameter names differ: missing {sorted(missing)}, unexpected {sorted(extra)}")
-
-
-def initial_params(
-    obs_dim: int,
-    act_dim: int,
-    config: TD3Config,
-    rng: np.random.Generator,
-    actor: bool = True,
-    critic: bool = True,
-) -> dict[str, np.ndarray]:
-    """Fresh online parameters (float64), drawn from ``rng``: actor, then critic1, critic2.
-
-    Every backend initialises through this function, so one seed gives one set of weights.
-    """
-    sizes = network_sizes(obs_dim, act_dim, config.hidden)
-    nets = (["actor"] if actor else []) + (["critic1", "critic2"] if critic else [])
-    params = {}
-    for net in nets:
-        drawn = init_params(sizes["actor" if net == "actor" else "critic"], config.layer_norm, rng)
-        params.update({f"{net}.{name}": value for name, value in drawn.items()})
-    return params
-
-
-class _UpdateWork:
-    """Per-batch-size buffers of one update, in the learner's dtype."""
-
-    def __init__(self, batch: int, obs_dim: int, act_dim: int, dtype: np.dtype):
-        self.sa = np.empty((batch, obs_dim + act_dim), dtype)  # [s | a]
-        self.s2a2 = np.empty((batch, obs_dim + act_dim), dtype)  # [s' | a']
-        self.spi = np.empty((batch, obs_dim + act_dim), dtype)  # [s | pi(s)]
-        self.reward = np.empty((batch, 1), dtype)
-        self.discount = np.empty((batch, 1), dtype)  # gamma * (1 - terminated)
-        self.noise = np.empty((batch, act_dim), dtype)
-        self.y = np.empty((batch, 1), dtype)
-        self.td = np.empty((2, batch, 1), dtype)  # Qk(s, a) - y, k = 1, 2
-        self.dq_actor = np.full((batch, 1), -1.0 / batch, dtype)  # d(-mean Q)/dQ
+from dgcrl_ref.mlp import MLP, Workspace, num_params
+from dgcrl_ref.td3_params import (
+    MOMENTS,
+    NETWORKS,
+    OPTIMIZERS,
+    check_param_names,
+    initial_params,
+    network_sizes,
+    optimizer_params,
+    optimizer_state,
+    param_names,
+    read_optimizer_state,
+)
 
 
 class NumpyTD3:
@@ -144,13 +84,12 @@ class NumpyTD3:
             for k in blocks(online.size)
         ]
         self._polyak_tmp = np.empty(CHUNK, self.dtype)
+        self.workspace = Workspace()
+        """Where every network writes its activations during :meth:`update` (arrays reused by
+        the next update; :meth:`act` allocates its own)."""
         self.update_counter = 0
         """Critic updates since the actor was (re)initialised; drives the policy delay."""
-        self._work: dict[int, _UpdateWork] = {}
         self.reset()
-
-    def _networks(self) -> dict[str, MLP]:
-        return {net: getattr(self, net) for net in NETWORKS}
 
     # ---------------------------------------------------------------------------- acting
     def act(self, obs: np.ndarray, noise_std: float = 0.0) -> np.ndarray:
@@ -169,88 +108,81 @@ class NumpyTD3:
 
     # ---------------------------------------------------------------------------- learning
     def update(self, batch: Batch, smoothing_noise: np.ndarray | None = None) -> dict[str, float]:
-        """One TD3 update (module docstring, steps 1-5).
+        """One TD3 update, steps 1-5 of the module docstring, on arrays of the learner's dtype.
 
         Returns ``critic_loss`` (L_Q), ``q1_mean`` (the batch mean of Q1(s, a) before the step)
         and, on delayed steps, ``actor_loss`` (L_pi).
         """
         B = len(batch.reward)
-        w = self._load_batch(batch)
         eps = self.rng.standard_normal((B, self.act_dim)) if smoothing_noise is None else smoothing_noise
         if eps.shape != (B, self.act_dim):
             raise ValueError(f"smoothing_noise must have shape {(B, self.act_dim)}, got {eps.shape}")
-        self._target_action(w, eps)
-        self._critic_target(w)
-        critic_loss, q1_mean = self._critic_step(w)
+        s, a, s2 = (np.asarray(v, self.dtype) for v in (batch.obs, batch.action, batch.next_obs))
+        r = np.asarray(batch.reward, self.dtype)[:, None]
+        not_done = np.asarray(1.0 - batch.terminated, self.dtype)[:, None]
+
+        noise = self._smoothing_noise(eps)                              # 1
+        a2 = self._target_action(s2, noise)                             # 2
+        y = self._td_target(r, not_done, s2, a2)                        # 3
+        critic_loss, q1_mean = self._critic_step(s, a, y)               # 4
         losses = {"critic_loss": critic_loss, "q1_mean": q1_mean}
         self.update_counter += 1
-        if self.update_counter % self.config.policy_delay == 0:
-            losses["actor_loss"] = self._actor_step(w)
+        if self.update_counter % self.config.policy_delay == 0:         # 5
+            losses["actor_loss"] = self._actor_step(s)
             self._polyak_update()
         return losses
 
-    def _load_batch(self, batch: Batch) -> _UpdateWork:
-        """Cast the batch once into this batch size's work buffers."""
-        B = len(batch.reward)
-        if B not in self._work:
-            self._work[B] = _UpdateWork(B, self.obs_dim, self.act_dim, self.dtype)
-        w, o = self._work[B], self.obs_dim
-        w.sa[:, :o] = batch.obs
-        w.sa[:, o:] = batch.action
-        w.spi[:, :o] = batch.obs
-        w.s2a2[:, :o] = batch.next_obs
-        w.reward[:, 0] = batch.reward
-        np.subtract(1.0, batch.terminated, out=w.discount[:, 0], casting="same_kind")
-        w.discount *= self.config.gamma
-        return w
-
-    def _target_action(self, w: _UpdateWork, eps: np.ndarray) -> None:
-        """Steps 1-2: a' = clip(pi'(s') + clip(sigma_p eps, -c, c) max_action, +-max_action)."""
-        cfg, noise, o = self.config, w.noise, self.obs_dim
-        noise[...] = eps
-        noise *= cfg.policy_noise
-        clip_in_place(noise, cfg.noise_clip)
+    def _smoothing_noise(self, eps: np.ndarray) -> np.ndarray:
+        """Step 1: clip(sigma_p eps, -c, c) max_action, (B, act_dim)."""
+        noise = eps.astype(self.dtype) * self.config.policy_noise
+        clip_in_place(noise, self.config.noise_clip)
         noise *= self.max_action
-        next_action = w.s2a2[:, o:]
-        np.add(self.actor_target.forward(w.s2a2[:, :o]), noise, out=next_action)
-        clip_in_place(next_action, self.max_action)
+        return noise
 
-    def _critic_target(self, w: _UpdateWork) -> None:
-        """Step 3: y = r + gamma (1 - d) min(Q1', Q2')(s', a')."""
-        q = self.critics_target.forward(w.s2a2)  # (2, B, 1)
-        np.minimum(q[0], q[1], out=w.y)
-        w.y *= w.discount
-        w.y += w.reward
+    def _target_action(self, s2: np.ndarray, noise: np.ndarray) -> np.ndarray:
+        """Step 2: a' = clip(pi'(s') + noise, -max_action, max_action), (B, act_dim)."""
+        a2 = self.actor_target.forward(s2, self.workspace) + noise
+        clip_in_place(a2, self.max_action)
+        return a2
 
-    def _critic_step(self, w: _UpdateWork) -> tuple[float, float]:
-        """Step 4: Adam step on L_Q. dL/dQk = 2 (Qk - y) / B (as torch's mse_loss backward).
-        Returns (L_Q, mean Q1(s, a)), both before the step."""
-        B, td = len(w.y), w.td
-        q = self.critics.forward(w.sa)  # (2, B, 1)
+    def _td_target(self, r: np.ndarray, not_done: np.ndarray, s2: np.ndarray, a2: np.ndarray) -> np.ndarray:
+        """Step 3: y = r + gamma (1 - d) min(Q1'(s', a'), Q2'(s', a')), (B, 1); no gradient."""
+        q1_target, q2_target = self.critics_target.forward(np.concatenate([s2, a2], axis=1), self.workspace)
+        return r + self.config.gamma * not_done * np.minimum(q1_target, q2_target)
+
+    def _critic_step(self, s: np.ndarray, a: np.ndarray, y: np.ndarray) -> tuple[float, float]:
+        """Step 4: one Adam step on L_Q, with dL_Q/dQk = 2 (Qk - y) / B (torch's mse_loss backward).
+
+        Returns (L_Q, mean Q1(s, a)), both before the step.
+        """
+        B = len(y)
+        q = self.critics.forward(np.concatenate([s, a], axis=1), self.workspace)  # (2, B, 1)
         q1_mean = float(q[0].mean())
-        np.subtract(q, w.y, out=td)
-        loss = 0.0
-        for k in (0, 1):
-            loss += float(np.dot(td[k, :, 0], td[k, :, 0])) / B
+        td = q - y  # Qk(s, a) - y
+        critic_loss = sum(float(np.dot(td_k[:, 0], td_k[:, 0])) / B for td_k in td)
         td *= 2.0 / B
-        self.critics.backward(td)
+        self.critics.backward(td, workspace=self.workspace)
         self.critic_optimizer.step()
-        return loss, q1_mean
+        return critic_loss, q1_mean
 
-    def _actor_step(self, w: _UpdateWork) -> float:
-        """Step 5: Adam step on L_pi = -mean Q1(s, pi(s)); dL/da = dQ1/da through Q1's input."""
-        o = self.obs_dim
-        w.spi[:, o:] = self.actor.forward(w.sa[:, :o])
-        q = self.critic1.forward(w.spi)
-        loss = -float(q.mean())
-        # No critic parameter gradients: the critics are not stepped here.
-        d_input = self.critic1.backward(w.dq_actor, param_grads=False, input_grad=True)
-        self.actor.backward(d_input[:, o:])
+    def _actor_step(self, s: np.ndarray) -> float:
+        """Step 5: one Adam step on L_pi = -mean Q1(s, pi(s)), through dL_pi/da = dQ1/da / -B.
+
+        Only the actor gets gradients: the critic's backward computes dQ1/d(s, a) (its input)
+        and no parameter gradients, since the critics are not stepped here. Returns L_pi.
+        """
+        B = len(s)
+        pi = self.actor.forward(s, self.workspace)
+        q1 = self.critic1.forward(np.concatenate([s, pi], axis=1), self.workspace)
+        actor_loss = -float(q1.mean())
+        dq1 = np.full(q1.shape, -1.0 / B, self.dtype)  # dL_pi/dQ1
+        d_input = self.critic1.backward(dq1, param_grads=False, input_grad=True, workspace=self.workspace)
+        self.actor.backward(d_input[:, self.obs_dim:], workspace=self.workspace)
         self.actor_optimizer.step()
-        return loss
+        return actor_loss
 
     def _polyak_update(self) -> None:
-        """theta' <- tau theta + (1 - tau) theta' (Fujimoto's order), actor and both critics."""
+        """Step 5: theta' <- tau theta + (1 - tau) theta' (Fujimoto's order), actor and both critics."""
         tau = self.config.tau
         for target, online in self._polyak_blocks:
             tmp = self._polyak_tmp[: online.size]
@@ -280,12 +212,8 @@ class NumpyTD3:
             raise ValueError(f"{net}.{err}") from err
 
     def get_params(self) -> dict[str, np.ndarray]:
-        """Online and target parameters, float64, PyTorch layout (names: module docstring)."""
-        return {
-            f"{net}.{name}": value
-            for net, mlp in self._networks().items()
-            for name, value in mlp.export().items()
-        }
+        """Online and target parameters, float64, PyTorch layout (names: :mod:`dgcrl_ref.td3_params`)."""
+        return {f"{net}.{name}": value for net in NETWORKS for name, value in getattr(self, net).export().items()}
 
     def set_params(self, params: dict[str, np.ndarray]) -> None:
         """Load every parameter of :meth:`get_params` (any backend's); Adam state is kept."""
@@ -294,41 +222,33 @@ class NumpyTD3:
             self._load_net(net, params)
 
     def state_dict(self) -> dict[str, np.ndarray]:
-        """Parameters, Adam moments and step counts, update counter (names: module docstring)."""
+        """Parameters, Adam moments and step counts, update counter (names: :mod:`dgcrl_ref.td3_params`)."""
         state = self.get_params()
-        for opt_name, opt, nets in self._optimizers():
-            moments = {"exp_avg": opt.m, "exp_avg_sq": opt.v}
-            for key, flat in moments.items():
-                offset = 0
-                for net in nets:
-                    for name, view in getattr(self, net).p.items():
-                        state[f"{opt_name}.{key}.{net}.{name}"] = (
-                            flat[offset : offset + view.size].reshape(view.shape).astype(np.float64)
-                        )
-                        offset += view.size
-            state[f"{opt_name}.step"] = np.array(opt.t, dtype=np.int64)
+        names = param_names(self.obs_dim, self.act_dim, self.config)
+        for optimizer in OPTIMIZERS:
+            adam, shapes = getattr(self, optimizer), optimizer_params(names, optimizer)
+            moments = {moment: _split(getattr(adam, flat), shapes) for moment, flat in MOMENTS.items()}
+            state.update(optimizer_state(optimizer, moments, adam.t))
         state["update_counter"] = np.array(self.update_counter, dtype=np.int64)
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
         """Restore :meth:`state_dict` exactly (also one written by another backend)."""
         self.set_params({k: v for k, v in state.items() if k.split(".")[0] in NETWORKS})
-        for opt_name, opt, nets in self._optimizers():
-            moments = {}
-            for key in ("exp_avg", "exp_avg_sq"):
-                moments[key] = np.concatenate(
-                    [
-                        np.asarray(state[f"{opt_name}.{key}.{net}.{name}"]).ravel()
-                        for net in nets
-                        for name in getattr(self, net).p
-                    ]
-                )
-            opt.load_state_dict({"m": moments["exp_avg"], "v": moments["exp_avg_sq"], "t": state[f"{opt_name}.step"]})
+        names = param_names(self.obs_dim, self.act_dim, self.config)
+        for optimizer in OPTIMIZERS:
+            moments, step = read_optimizer_state(state, optimizer, optimizer_params(names, optimizer))
+            flat = {MOMENTS[moment]: np.concatenate([v.ravel() for v in values.values()])
+                    for moment, values in moments.items()}
+            getattr(self, optimizer).load_state_dict({**flat, "t": step})
         self.update_counter = int(state["update_counter"])
 
-    def _optimizers(self) -> tuple[tuple[str, Adam, tuple[str, ...]], ...]:
-        """(state-dict prefix, optimiser, networks in its flat-buffer order)."""
-        return (
-            ("actor_optimizer", self.actor_optimizer, ("actor",)),
-            ("critic_optimizer", self.critic_optimizer, ("critic1", "critic2")),
-        )
+
+def _split(flat: np.ndarray, shapes: dict[str, tuple[int, ...]]) -> dict[str, np.ndarray]:
+    """The consecutive pieces of a flat vector, named and shaped by ``shapes`` (float64 copies)."""
+    pieces, offset = {}, 0
+    for name, shape in shapes.items():
+        size = math.prod(shape)
+        pieces[name] = flat[offset : offset + size].reshape(shape).astype(np.float64)
+        offset += size
+    return pieces

@@ -4,7 +4,7 @@ from collections import Counter
 import numpy as np
 import pytest
 
-import dgcrl_ref.mlp as mlp
+import dgcrl_ref.layers as layers
 from dgcrl_ref import bench
 from dgcrl_ref.learner import Batch, TD3Config
 
@@ -15,7 +15,7 @@ def recorded_products(monkeypatch, obs, act, hidden, B, updates):
     from dgcrl_ref.td3 import NumpyTD3
 
     products = Counter()
-    real = mlp.matmul_into
+    real = layers.matmul_into
 
     def recording(a, b, out):
         stack = out.shape[0] if out.ndim == 3 else 1
@@ -31,7 +31,7 @@ def recorded_products(monkeypatch, obs, act, hidden, B, updates):
         next_obs=rng.standard_normal((B, obs)),
         terminated=np.zeros(B),
     )
-    monkeypatch.setattr(mlp, "matmul_into", recording)
+    monkeypatch.setattr(layers, "matmul_into", recording)
     for _ in range(updates):
         learner.update(batch)
     return products

@@ -1,10 +1,12 @@
-"""The hand-written MLP: finite-difference gradient checks (float64), init, flat buffer layout."""
+"""The hand-written MLP: finite-difference gradient checks (float64), init, flat buffer layout,
+results that never alias, and the opt-in workspace."""
 import math
 
 import numpy as np
 import pytest
 
-from dgcrl_ref.mlp import MLP, init_params, matmul_into, num_params, param_layout
+from dgcrl_ref.layers import matmul_into
+from dgcrl_ref.mlp import MLP, Workspace, init_params, num_params, param_layout
 
 # (sizes, layer_norm, max_action): a bare Linear with each head, one hidden layer (ReLU, or
 # LayerNorm + ReLU), and a full actor / critic shape.
@@ -169,20 +171,68 @@ def test_stack_is_bit_identical_to_separate_networks(dtype, layer_norm, max_acti
         np.testing.assert_array_equal(single.grads, grads[j * n:(j + 1) * n])
 
 
-def test_work_buffers_are_bounded_and_results_unchanged():
-    import numpy as np
+@pytest.mark.parametrize("layer_norm", [False, True])
+def test_results_of_two_calls_are_independent(layer_norm):
+    """forward and backward return new arrays: a second call leaves the first result alone, and
+    neither touches its input."""
+    net, rng = make_mlp((3, 8, 6, 2), layer_norm, 1.0)
+    x1, x2 = rng.standard_normal((5, 3)), rng.standard_normal((5, 3))
+    inputs = x1.copy()
+    y1 = net.forward(x1)
+    expected = y1.copy()
+    y2 = net.forward(x2)
+    assert not np.shares_memory(y1, y2)
+    np.testing.assert_array_equal(y1, expected)
+    dy = rng.standard_normal((5, 2))
+    dx1 = net.backward(dy, input_grad=True)
+    dx1_value = dx1.copy()
+    dx2 = net.backward(2 * dy, input_grad=True)
+    np.testing.assert_array_equal(dx1, dx1_value)
+    np.testing.assert_array_equal(dx2, 2 * dx1_value)  # x2's activations, the latest forward
+    np.testing.assert_array_equal(x1, inputs)
 
-    from dgcrl_ref.mlp import CACHED_BATCH_SIZES, MLP, init_params
 
-    sizes = (3, 8, 2)
-    net = MLP(sizes, layer_norm=True, max_action=1.0, dtype=np.float64)
-    net.load(init_params(sizes, True, np.random.default_rng(0)))
-    x = np.random.default_rng(1).standard_normal((7, 3))
-    first = net.forward(x).copy()
-    for batch in range(1, 40):  # many sizes, as guide selection uses
-        net.forward(np.ones((batch, 3)))
-    assert len(net._work) == CACHED_BATCH_SIZES
-    np.testing.assert_array_equal(net.forward(x), first)
+@pytest.mark.parametrize("stack", [None, 2])
+@pytest.mark.parametrize("layer_norm", [False, True])
+def test_workspace_gives_the_same_bits_and_reuses_its_arrays(stack, layer_norm):
+    sizes, B = (5, 40, 30, 3), 16
+    n = num_params(sizes, layer_norm) * (stack or 1)
+    params = np.random.default_rng(5).uniform(-0.3, 0.3, n).astype(np.float32)
+    fresh = MLP(sizes, layer_norm, 2.0, np.float32, params.copy(), stack=stack)
+    reused = MLP(sizes, layer_norm, 2.0, np.float32, params.copy(), stack=stack)
+    workspace = Workspace()
+    rng = np.random.default_rng(6)
+    outputs = []
+    for _ in range(3):
+        x = rng.standard_normal((B, 5)).astype(np.float32)
+        dy = rng.standard_normal((B, 3) if stack is None else (stack, B, 3)).astype(np.float32)
+        y = reused.forward(x, workspace)
+        np.testing.assert_array_equal(y, fresh.forward(x))
+        dx = reused.backward(dy, input_grad=True, workspace=workspace)
+        np.testing.assert_array_equal(dx, fresh.backward(dy, input_grad=True))
+        np.testing.assert_array_equal(reused.grads, fresh.grads)
+        outputs.append(y)
+    assert all(y is outputs[0] for y in outputs), "a workspace hands back the same array"
+    kept = len(workspace._arrays)
+    reused.forward(np.ones((B, 5), np.float32), workspace)
+    assert len(workspace._arrays) == kept  # steady state: nothing new
+
+
+def test_one_workspace_keeps_two_networks_apart():
+    workspace = Workspace()
+    a, _ = make_mlp((3, 8, 2), True, None, seed=1)
+    b, _ = make_mlp((3, 8, 2), True, None, seed=2)
+    x = np.ones((4, 3))
+    ya = a.forward(x, workspace).copy()
+    b.forward(x, workspace)
+    np.testing.assert_array_equal(a.forward(x, workspace), ya)
+    assert not np.shares_memory(a.forward(x, workspace), b.forward(x, workspace))
+
+
+def test_backward_needs_a_forward():
+    net, _ = make_mlp((3, 4, 2), False, None)
+    with pytest.raises(RuntimeError, match="forward"):
+        net.backward(np.ones((2, 2)))
 
 
 @pytest.mark.parametrize("dtype", [np.float32, np.float64])

@@ -1,4 +1,4 @@
-"""NumpyTD3: update semantics, reset, state round trip, and parity with plain PyTorch autograd."""
+"""NumpyTD3: update semantics, reset, state round trip, and parity with the plain TD3 (torch autograd)."""
 import numpy as np
 import pytest
 
@@ -174,70 +174,16 @@ def test_set_params_checks_names():
 
 
 # ---------------------------------------------------------------------------------------------
-# Parity with an independent, plain-autograd PyTorch implementation of the same update.
+# Parity with the plain TD3 (dgcrl_torch.plain): the same equations, gradients by torch autograd.
 
 
-class AutogradTD3:
-    """TD3 as in Fujimoto et al.'s reference code, written with raw tensors and autograd."""
-
-    def __init__(self, params: dict, config: TD3Config, max_action: float):
-        import torch
-
-        self.torch, self.cfg, self.max_action = torch, config, max_action
-        self.p = {k: torch.tensor(v, requires_grad=not k.split(".")[0].endswith("target")) for k, v in params.items()}
-        actor = [v for k, v in self.p.items() if k.startswith("actor.")]
-        critics = [v for k, v in self.p.items() if k.startswith(("critic1.", "critic2."))]
-        self.actor_opt = torch.optim.Adam(actor, lr=config.actor_lr)
-        self.critic_opt = torch.optim.Adam(critics, lr=config.critic_lr)
-        self.n_linear = len(config.hidden) + 1
-        self.it = 0
-
-    def net(self, name, x, head):
-        F = self.torch.nn.functional
-        for i in range(self.n_linear):
-            x = x @ self.p[f"{name}.{i}.weight"].T + self.p[f"{name}.{i}.bias"]
-            if i < self.n_linear - 1:
-                if self.cfg.layer_norm:
-                    x = F.layer_norm(x, x.shape[1:], self.p[f"{name}.ln{i}.weight"], self.p[f"{name}.ln{i}.bias"], 1e-5)
-                x = self.torch.relu(x)
-        return self.torch.tanh(x) * self.max_action if head else x
-
-    def update(self, batch: Batch, eps: np.ndarray):
-        torch, cfg, t = self.torch, self.cfg, self.torch.tensor
-        s, a, s2 = t(batch.obs), t(batch.action), t(batch.next_obs)
-        r, d = t(batch.reward)[:, None], t(batch.terminated)[:, None]
-        with torch.no_grad():
-            noise = (t(eps) * cfg.policy_noise).clamp(-cfg.noise_clip, cfg.noise_clip) * self.max_action
-            a2 = (self.net("actor_target", s2, True) + noise).clamp(-self.max_action, self.max_action)
-            s2a2 = torch.cat([s2, a2], 1)
-            q_next = torch.min(self.net("critic1_target", s2a2, False), self.net("critic2_target", s2a2, False))
-            y = r + cfg.gamma * (1 - d) * q_next
-        sa = torch.cat([s, a], 1)
-        loss = ((self.net("critic1", sa, False) - y) ** 2).mean() + ((self.net("critic2", sa, False) - y) ** 2).mean()
-        self.critic_opt.zero_grad()
-        loss.backward()
-        self.critic_opt.step()
-        self.it += 1
-        if self.it % cfg.policy_delay == 0:
-            actor_loss = -self.net("critic1", torch.cat([s, self.net("actor", s, True)], 1), False).mean()
-            self.actor_opt.zero_grad()
-            actor_loss.backward()  # also fills critic .grad; zeroed before the next critic step
-            self.actor_opt.step()
-            with torch.no_grad():
-                for k, v in self.p.items():
-                    net, rest = k.split(".", 1)
-                    if net.endswith("_target"):
-                        v.copy_(cfg.tau * self.p[f"{net[:-7]}.{rest}"] + (1 - cfg.tau) * v)
-
-    def params(self):
-        return {k: v.detach().numpy() for k, v in self.p.items()}
-
-
-def assert_parity_with_autograd(config, obs, act, batch_size, updates, seed):
-    """NumpyTD3 and the plain-autograd TD3 above, same start, batches and noise, agree to 1e-10."""
+def assert_parity_with_plain_td3(config, obs, act, batch_size, updates, seed):
+    """NumpyTD3 and PlainTD3, same start, batches and noise, agree to 1e-10 (float64)."""
     pytest.importorskip("torch", reason="torch is the reference implementation here")
+    from dgcrl_torch.plain import PlainTD3
+
     agent, rng = make(config, obs=obs, act=act), np.random.default_rng(seed)
-    reference = AutogradTD3(agent.get_params(), config, MAX_ACTION)
+    reference = PlainTD3(agent.get_params(), config, MAX_ACTION)
     for _ in range(updates):
         batch = random_batch(rng, B=batch_size, obs=obs, act=act)
         eps = rng.standard_normal((batch_size, act))
@@ -247,14 +193,14 @@ def assert_parity_with_autograd(config, obs, act, batch_size, updates, seed):
 
 
 @pytest.mark.parametrize("layer_norm", [True, False])
-def test_parity_with_plain_autograd_float64(layer_norm):
+def test_parity_with_plain_td3_float64(layer_norm):
     config = TD3Config(hidden=(32, 24), layer_norm=layer_norm, dtype="float64", policy_noise=0.3, noise_clip=0.4)
-    assert_parity_with_autograd(config, obs=4, act=3, batch_size=16, updates=20, seed=9)
+    assert_parity_with_plain_td3(config, obs=4, act=3, batch_size=16, updates=20, seed=9)
 
 
 def test_parity_at_paper_sizes_float64():
     """hidden [400, 300], LayerNorm, batch 128: a few updates (2 actor steps)."""
-    assert_parity_with_autograd(TD3Config(dtype="float64"), obs=2, act=2, batch_size=128, updates=4, seed=10)
+    assert_parity_with_plain_td3(TD3Config(dtype="float64"), obs=2, act=2, batch_size=128, updates=4, seed=10)
 
 
 def test_float32_computes_in_float32():

@@ -1,9 +1,9 @@
-"""The ``torch`` backend: the TD3 update of :mod:`dgcrl_ref.td3` with torch.nn and torch.optim.
+"""The ``torch`` backend: the TD3 equations of :mod:`dgcrl_torch.plain` on torch.nn modules.
 
-Same networks (Linear -> [LayerNorm] -> ReLU, tanh * max_action head for the actor), same
-parameter names (``get_params``; see :mod:`dgcrl_ref.td3`), same update order, one Adam over the
-actor and one over both critics. Every random draw comes from the numpy ``rng``: the initial
-weights are drawn by :func:`dgcrl_ref.td3.initial_params` and copied in, exploration and
+Same networks as the NumPy backend (Linear -> [LayerNorm] -> ReLU, tanh * max_action head for
+the actor), same parameter and state names (:mod:`dgcrl_ref.td3_params`), same update order,
+one Adam over the actor and one over both critics. Every random draw comes from the numpy ``rng``: the initial
+weights are drawn by :func:`dgcrl_ref.td3_params.initial_params` and copied in, exploration and
 smoothing noise are numpy draws moved to the device, so one seed does the same thing in both
 backends (up to floating point rounding of the different kernels).
 
@@ -16,13 +16,8 @@ import torch
 from torch import nn
 
 from dgcrl_ref.learner import Batch, TD3Config, add_exploration_noise
-from dgcrl_ref.td3 import (
-    NETWORKS,
-    check_param_names,
-    initial_params,
-    network_sizes,
-    param_names,
-)
+from dgcrl_ref import td3_params
+from dgcrl_torch.plain import actor_loss, critic_loss, polyak, target_action, td_target
 
 _DTYPES = {"float32": torch.float32, "float64": torch.float64}
 
@@ -93,18 +88,21 @@ class TorchTD3:
         self.rng = rng
         self.device = torch.device(device)
         self.dtype = _DTYPES[config.dtype]
-        sizes = network_sizes(self.obs_dim, self.act_dim, config.hidden)
-        for net in NETWORKS:
+        sizes = td3_params.network_sizes(self.obs_dim, self.act_dim, config.hidden)
+        for net in td3_params.NETWORKS:
             head = self.max_action if net.startswith("actor") else None
             mlp = TorchMLP(sizes["actor" if head else "critic"], config.layer_norm, head)
             setattr(self, net, mlp.to(self.device, self.dtype))
             if net.endswith("target"):
                 mlp.requires_grad_(False)
+        self._polyak_pairs = [(p, p_target) for net in ("actor", "critic1", "critic2")
+                              for p, p_target in zip(getattr(self, net).parameters(),
+                                                     getattr(self, f"{net}_target").parameters())]
         self.update_counter = 0
         self.reset()
 
     def _networks(self) -> dict[str, TorchMLP]:
-        return {net: getattr(self, net) for net in NETWORKS}
+        return {net: getattr(self, net) for net in td3_params.NETWORKS}
 
     def _tensor(self, array: np.ndarray) -> torch.Tensor:
         return torch.as_tensor(np.asarray(array), dtype=self.dtype, device=self.device)
@@ -123,7 +121,7 @@ class TorchTD3:
 
     # ---------------------------------------------------------------------------- learning
     def update(self, batch: Batch, smoothing_noise: np.ndarray | None = None) -> dict[str, float]:
-        """One TD3 update, steps 1-5 of :mod:`dgcrl_ref.td3`."""
+        """One TD3 update: the equations of :mod:`dgcrl_torch.plain` on this learner's networks."""
         cfg = self.config
         B = len(batch.reward)
         eps = self.rng.standard_normal((B, self.act_dim)) if smoothing_noise is None else smoothing_noise
@@ -133,43 +131,30 @@ class TorchTD3:
         r = self._tensor(batch.reward).reshape(B, 1)
         d = self._tensor(batch.terminated).reshape(B, 1)
         with torch.no_grad():
-            noise = (self._tensor(eps) * cfg.policy_noise).clamp(-cfg.noise_clip, cfg.noise_clip) * self.max_action
-            a2 = (self.actor_target(s2) + noise).clamp(-self.max_action, self.max_action)
-            s2a2 = torch.cat([s2, a2], dim=1)
-            y = r + cfg.gamma * (1 - d) * torch.min(self.critic1_target(s2a2), self.critic2_target(s2a2))
-        sa = torch.cat([s, a], dim=1)
-        q1 = self.critic1(sa)
-        critic_loss = nn.functional.mse_loss(q1, y) + nn.functional.mse_loss(self.critic2(sa), y)
+            a2 = target_action(self.actor_target, s2, self._tensor(eps), cfg, self.max_action)
+            y = td_target(self.critic1_target, self.critic2_target, r, d, s2, a2, cfg.gamma)
+        loss_q, q1 = critic_loss(self.critic1, self.critic2, s, a, y)
         self.critic_optimizer.zero_grad(set_to_none=True)
-        critic_loss.backward()
+        loss_q.backward()
         self.critic_optimizer.step()
-        loss, q1_mean = torch.stack([critic_loss.detach(), q1.detach().mean()]).tolist()  # one sync
+        loss, q1_mean = torch.stack([loss_q.detach(), q1.detach().mean()]).tolist()  # one sync
         losses = {"critic_loss": loss, "q1_mean": q1_mean}
         self.update_counter += 1
         if self.update_counter % cfg.policy_delay == 0:
-            actor_loss = -self.critic1(torch.cat([s, self.actor(s)], dim=1)).mean()
+            loss_pi = actor_loss(self.actor, self.critic1, s)
             actor_params = list(self.actor.parameters())
             # Gradient into the actor only (the critics are not stepped here).
-            for p, g in zip(actor_params, torch.autograd.grad(actor_loss, actor_params)):
+            for p, g in zip(actor_params, torch.autograd.grad(loss_pi, actor_params)):
                 p.grad = g
             self.actor_optimizer.step()
-            losses["actor_loss"] = actor_loss.item()
-            self._polyak_update()
+            losses["actor_loss"] = loss_pi.item()
+            polyak(self._polyak_pairs, cfg.tau)
         return losses
-
-    @torch.no_grad()
-    def _polyak_update(self) -> None:
-        """theta' <- tau theta + (1 - tau) theta' (Fujimoto et al. 2018's code, same order)."""
-        tau = self.config.tau
-        for net in ("actor", "critic1", "critic2"):
-            online, target = getattr(self, net), getattr(self, f"{net}_target")
-            for p, p_targ in zip(online.parameters(), target.parameters()):
-                p_targ.copy_(tau * p + (1 - tau) * p_targ)
 
     # ---------------------------------------------------------------------------- state
     def reset(self, actor: bool = True, critic: bool = True) -> None:
         """Fresh weights from ``rng`` (drawn as NumpyTD3 does), targets copied, Adam zeroed."""
-        fresh = initial_params(self.obs_dim, self.act_dim, self.config, self.rng, actor, critic)
+        fresh = td3_params.initial_params(self.obs_dim, self.act_dim, self.config, self.rng, actor, critic)
         parts = (["actor"] if actor else []) + (["critic1", "critic2"] if critic else [])
         for net in parts:
             self._load_net(net, fresh, net)
@@ -205,48 +190,40 @@ class TorchTD3:
 
     def set_params(self, params: dict[str, np.ndarray]) -> None:
         """Load every parameter of :meth:`get_params` (any backend's); Adam state is kept."""
-        check_param_names(params, param_names(self.obs_dim, self.act_dim, self.config))
-        for net in NETWORKS:
+        td3_params.check_param_names(params, td3_params.param_names(self.obs_dim, self.act_dim, self.config))
+        for net in td3_params.NETWORKS:
             self._load_net(net, params, net)
 
-    def _optimizers(self) -> tuple[tuple[str, torch.optim.Adam, tuple[str, ...]], ...]:
-        return (
-            ("actor_optimizer", self.actor_optimizer, ("actor",)),
-            ("critic_optimizer", self.critic_optimizer, ("critic1", "critic2")),
-        )
+    def _optimizer_params(self, optimizer: str) -> dict[str, nn.Parameter]:
+        """The parameters ``optimizer`` steps, by their exported names, in its order."""
+        return {f"{net}.{name}": p for net in td3_params.OPTIMIZERS[optimizer]
+                for name, p in getattr(self, net).named_parameters()}
 
     def state_dict(self) -> dict[str, np.ndarray]:
         """Same keys and meaning as :meth:`dgcrl_ref.td3.NumpyTD3.state_dict`."""
         state = self.get_params()
-        for opt_name, opt, nets in self._optimizers():
-            step = 0
-            for net in nets:
-                for name, p in getattr(self, net).named_parameters():
-                    st = opt.state.get(p, {})
-                    for key in ("exp_avg", "exp_avg_sq"):
-                        value = st.get(key)
-                        state[f"{opt_name}.{key}.{net}.{name}"] = (
-                            np.zeros(tuple(p.shape)) if value is None else value.cpu().numpy().astype(np.float64)
-                        )
-                    step = int(st["step"]) if "step" in st else step
-            state[f"{opt_name}.step"] = np.array(step, dtype=np.int64)
+        for optimizer in td3_params.OPTIMIZERS:
+            adam, params = getattr(self, optimizer), self._optimizer_params(optimizer)
+            # torch creates a parameter's state at its first step: until then moments are 0.
+            moments = {moment: {name: adam.state[p][moment].cpu().numpy() if p in adam.state
+                                else np.zeros(tuple(p.shape)) for name, p in params.items()}
+                       for moment in td3_params.MOMENTS}
+            steps = [int(adam.state[p]["step"]) for p in params.values() if p in adam.state]
+            state.update(td3_params.optimizer_state(optimizer, moments, steps[0] if steps else 0))
         state["update_counter"] = np.array(self.update_counter, dtype=np.int64)
         return state
 
     def load_state_dict(self, state: dict[str, np.ndarray]) -> None:
         """Restore :meth:`state_dict` exactly (also one written by NumpyTD3)."""
-        self.set_params({k: v for k, v in state.items() if k.split(".")[0] in NETWORKS})
+        self.set_params({k: v for k, v in state.items() if k.split(".")[0] in td3_params.NETWORKS})
         self.actor_optimizer = self._new_actor_optimizer()
         self.critic_optimizer = self._new_critic_optimizer()
-        for opt_name, opt, nets in self._optimizers():
-            step = int(state[f"{opt_name}.step"])
+        for optimizer in td3_params.OPTIMIZERS:
+            adam, params = getattr(self, optimizer), self._optimizer_params(optimizer)
+            moments, step = td3_params.read_optimizer_state(state, optimizer, params)
             if step == 0:
                 continue  # a fresh optimiser: torch creates the state at the first step
-            for net in nets:
-                for name, p in getattr(self, net).named_parameters():
-                    opt.state[p] = {
-                        "step": torch.tensor(float(step)),
-                        "exp_avg": self._tensor(state[f"{opt_name}.exp_avg.{net}.{name}"]),
-                        "exp_avg_sq": self._tensor(state[f"{opt_name}.exp_avg_sq.{net}.{name}"]),
-                    }
+            for name, p in params.items():
+                adam.state[p] = {"step": torch.tensor(float(step)),
+                                 **{moment: self._tensor(values[name]) for moment, values in moments.items()}}
         self.update_counter = int(state["update_counter"])
