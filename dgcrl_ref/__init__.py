@@ -1,6 +1,6 @@
 """dgcrl_ref: the reference implementation of Demonstration-Guided Continual RL (DGCRL).
 
-Importing the package registers its Gymnasium environments (``dgcrl_ref/Navigation-v1`` ...).
+Importing the package registers its Gymnasium environments (``dgcrl_ref/NavigationV1-v0`` ...).
 """
 from dgcrl_ref import envs as _envs  # noqa: F401  (registers the environments)
 

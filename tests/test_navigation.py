@@ -14,6 +14,7 @@ from hypothesis import given
 from hypothesis import strategies as st
 
 import dgcrl_ref  # noqa: F401  (registers the environments)
+from dgcrl_ref.envs import NAVIGATION_IDS
 from dgcrl_ref.envs.navigation import NavigationEnv, navigation_step
 from dgcrl_ref.envs.tasks import DEFAULT_TASKS, sample_tasks
 
@@ -186,29 +187,23 @@ def test_set_task_refuses_goal_in_puddle():
         env.set_task((0.0, 0.0, 0.5, 0.55, -0.4, 0.4))
 
 
-def _messages(caught):
-    """Warnings except the ones that ``dgcrl_ref.envs``' registration causes (ids Navigation-v1..v3
-    are read by Gymnasium as versions of one env, so making v1 or v2 says "out of date")."""
-    return [str(w.message) for w in caught if "is out of date" not in str(w.message)]
-
-
 @pytest.mark.parametrize("version", VERSIONS)
 def test_check_env_passes_without_warnings(version):
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        env = gym.make(f"dgcrl_ref/Navigation-v{version}")
+        env = gym.make(NAVIGATION_IDS[version])
         check_env(env.unwrapped)
         check_env(env)
         env.reset(seed=0)
         env.step(env.action_space.sample())  # runs the PassiveEnvChecker wrapper's checks
     # check_env on a wrapped env always says it is wrapped; nothing else may be reported.
-    assert [m for m in _messages(caught) if "different from the unwrapped" not in m] == []
+    assert [str(w.message) for w in caught if "different from the unwrapped" not in str(w.message)] == []
 
 
-@pytest.mark.filterwarnings("ignore:.*is out of date:DeprecationWarning")  # see _messages
 @pytest.mark.parametrize("version", VERSIONS)
 def test_time_limit_truncates_at_100(version):
-    env = gym.make(f"dgcrl_ref/Navigation-v{version}")
+    env = gym.make(NAVIGATION_IDS[version])
     env.reset()
     flags = [env.step(np.zeros(2))[2:4] for _ in range(100)]
     assert flags[:99] == [(False, False)] * 99 and flags[99] == (False, True)
+

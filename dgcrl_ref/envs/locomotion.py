@@ -1,28 +1,10 @@
 """MuJoCo target-velocity locomotion tasks on the Gymnasium v5 bodies (SPEC.md section 1).
 
-A task is a target forward velocity v_g, stored as a length-1 array. With
-v_x = ``info["x_velocity"]`` as Gymnasium v5 reports it (x displacement of the body over one
-control step divided by ``dt``), the reward of each step is
-
-    hopper        r = 1 - 4 |v_x - v_g|        v_g ~ U[0, 1]
-    half-cheetah  r =   - |v_x - v_g|          v_g ~ U[0, 2]
-    ant           r = 1 - 3 |v_x - v_g|        v_g ~ U[0, 0.5]
-
-(reward formulas and target ranges: SPEC.md section 1, taken from the paper and the
-authors' released code). Gymnasium's control and contact costs are not part of the reward, as
-in the released code; they are reported in ``info`` (``ctrl_cost``, and ``contact_cost`` for the
-ant) next to ``velocity_error`` = |v_x - v_g| and ``target_velocity`` = v_g. Gymnasium's own
-reward terms (``reward_forward``, ``reward_ctrl``, ...) stay in ``info`` untouched, unused.
-
-Termination is Gymnasium's: Hopper and Ant terminate when unhealthy, HalfCheetah never. The
-horizon H = 100 is the ``max_episode_steps`` of the registration (``dgcrl_ref/envs``); a class
-made directly, without ``gymnasium.make``, has no time limit. Reset noise is 0 by default
-("each episode starts from a fixed initial state", the paper's section 5), so the initial state
-does not depend on the seed and an open-loop action sequence replays bit-identically.
-
-Observation sizes are Gymnasium v5's: Hopper 11, HalfCheetah 17, Ant 105 (actions 3, 6, 8).
-The authors' code ran MuJoCo 1.50 bodies with Ant 111 and HalfCheetah 20; policies and
-demonstrations do not carry over between the two.
+A task is a target forward velocity v_g (a length-1 array). Each step earns r = alive_bonus -
+error_weight |v_x - v_g| (``BODIES``: SPEC.md section 1, from the paper and the authors' code),
+with v_x = ``info["x_velocity"]``, Gymnasium v5's x displacement over one control step divided
+by ``dt``. Each class's docstring has Gymnasium's sections. The authors' code ran MuJoCo 1.50
+bodies (Ant 111, HalfCheetah 20 observations): its policies and demonstrations do not carry over.
 
 MuJoCo is optional: this module imports without it (task sampling works), and making an
 environment then raises an ImportError that says to ``pip install 'dgcrl-ref[mujoco]'``.
@@ -136,13 +118,8 @@ def _without_settotalmass_warning():
 
 
 class _TargetVelocityEnv:
-    """Mixin over a Gymnasium v5 MuJoCo body: target-velocity reward, task API, no reset noise.
-
-    Args:
-        task: initial target velocity, a length-1 array; default the middle of the range.
-        reset_noise_scale: Gymnasium's reset noise; 0 (default) gives a fixed initial state.
-        **kwargs: passed to the Gymnasium v5 body (``render_mode``, ``xml_file``, ...).
-    """
+    """Mixin over a Gymnasium v5 MuJoCo body: target-velocity reward, task API, no reset noise
+    (arguments: the Arguments section of each class)."""
 
     BODY: str
 
@@ -203,18 +180,119 @@ class _TargetVelocityEnv:
 
 
 class HopperVelEnv(_TargetVelocityEnv, HopperEnv):
-    """Hopper-v5 (obs 11, act 3), r = 1 - 4 |v_x - v_g|, v_g ~ U[0, 1]; terminates when unhealthy."""
+    """Gymnasium's Hopper-v5 asked to move forward at a target velocity v_g (the paper's Hopper).
+
+    ## Action Space
+
+    Hopper-v5's ``Box(-1, 1, (3,), float32)``: the torques of the thigh, leg and foot joints.
+
+    ## Observation Space
+
+    Hopper-v5's 11 numbers (joint positions without x, then velocities); v_g is not observed.
+
+    ## Rewards
+
+    r = 1 - 4 |v_x - v_g|. No control cost: ``info`` reports it as ``ctrl_cost``, next to
+    ``velocity_error`` = |v_x - v_g| and ``target_velocity`` = v_g.
+
+    ## Starting State
+
+    Gymnasium's ``init_qpos`` and ``init_qvel``, with no reset noise by default ("each episode
+    starts from a fixed initial state", the paper's section 5): open-loop replays are exact.
+
+    ## Episode End
+
+    Termination when unhealthy, Hopper-v5's rule: z <= 0.7, |torso angle| >= 0.2, or an entry
+    of state[2:] out of (-100, 100). Truncation after H = 100 steps, by the registration's TimeLimit.
+
+    ## Arguments
+
+    ``task``: the first v_g, default 0.5 (tasks are drawn from U[0, 1]); ``reset_noise_scale``
+    (default 0); other keywords go to Hopper-v5 (``render_mode``, ``xml_file``, ...).
+
+    ## Version History
+
+    - v0: first release, ``dgcrl_ref/HopperVel-v0``.
+    """
 
     BODY = "hopper"
 
 
 class HalfCheetahVelEnv(_TargetVelocityEnv, HalfCheetahEnv):
-    """HalfCheetah-v5 (obs 17, act 6), r = -|v_x - v_g|, v_g ~ U[0, 2]; never terminates."""
+    """Gymnasium's HalfCheetah-v5 asked to run forward at a target velocity v_g (the paper's HalfCheetah).
+
+    ## Action Space
+
+    HalfCheetah-v5's ``Box(-1, 1, (6,), float32)``: the torques of the six leg joints.
+
+    ## Observation Space
+
+    HalfCheetah-v5's 17 numbers (joint positions without x, then velocities); v_g is not observed.
+
+    ## Rewards
+
+    r = -|v_x - v_g|. No control cost: ``info`` reports it as ``ctrl_cost``, next to
+    ``velocity_error`` = |v_x - v_g| and ``target_velocity`` = v_g.
+
+    ## Starting State
+
+    Gymnasium's ``init_qpos`` and ``init_qvel``, with no reset noise by default (the paper's
+    fixed initial state). Making the body drops MuJoCo's deprecation message for the model's
+    ``settotalmass`` (SPEC.md section 1), and only that one.
+
+    ## Episode End
+
+    No termination (HalfCheetah-v5 has none). Truncation after H = 100 steps, by the
+    registration's TimeLimit.
+
+    ## Arguments
+
+    ``task``: the first v_g, default 1.0 (tasks are drawn from U[0, 2]); ``reset_noise_scale``
+    (default 0); other keywords go to HalfCheetah-v5 (``render_mode``, ``xml_file``, ...).
+
+    ## Version History
+
+    - v0: first release, ``dgcrl_ref/HalfCheetahVel-v0``.
+    """
 
     BODY = "half-cheetah"
 
 
 class AntVelEnv(_TargetVelocityEnv, AntEnv):
-    """Ant-v5 (obs 105, act 8), r = 1 - 3 |v_x - v_g|, v_g ~ U[0, 0.5]; terminates when unhealthy."""
+    """Gymnasium's Ant-v5 asked to walk forward at a target velocity v_g (the paper's Ant).
+
+    ## Action Space
+
+    Ant-v5's ``Box(-1, 1, (8,), float32)``: the torques of the eight hip and ankle joints.
+
+    ## Observation Space
+
+    Ant-v5's 105 numbers: 27 of position and velocity (torso x, y left out) and the 78
+    ``cfrc_ext`` contact forces, Gymnasium's default; v_g is not observed.
+
+    ## Rewards
+
+    r = 1 - 3 |v_x - v_g|, v_x of the torso. No control or contact cost: ``info`` reports them as
+    ``ctrl_cost`` and ``contact_cost``, next to ``velocity_error`` and ``target_velocity``.
+
+    ## Starting State
+
+    Gymnasium's ``init_qpos`` and ``init_qvel``, with no reset noise by default (the paper's
+    fixed initial state).
+
+    ## Episode End
+
+    Termination when unhealthy, Ant-v5's rule: a non-finite state or the torso's z outside
+    [0.2, 1.0]. Truncation after H = 100 steps, by the registration's TimeLimit.
+
+    ## Arguments
+
+    ``task``: the first v_g, default 0.25 (tasks are drawn from U[0, 0.5]); ``reset_noise_scale``
+    (default 0); other keywords go to Ant-v5 (``render_mode``, ``xml_file``, ...).
+
+    ## Version History
+
+    - v0: first release, ``dgcrl_ref/AntVel-v0``.
+    """
 
     BODY = "ant"

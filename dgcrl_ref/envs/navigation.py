@@ -1,4 +1,4 @@
-"""2D point navigation with puddles, v1/v2/v3 (SPEC.md section 1).
+"""2D point navigation with puddles, the paper's v1/v2/v3 (SPEC.md section 1).
 
 State s = position in R^2, action a = velocity, clipped per axis to [-0.1, 0.1]. One step:
 
@@ -10,22 +10,14 @@ State s = position in R^2, action a = velocity, clipped per axis to [-0.1, 0.1].
     terminated = |s'_x - g_x| < 0.01 and |s'_y - g_y| < 0.01   (a box, as in both released codes)
     r  = -d^q - k_ctrl ||a~||^2 - k_block [blocked]
 
-with (q, k_ctrl, k_block) from ``REWARD_TERMS[reward][version]``:
-
-===========  ==================  =========================  ===========================
-variant      v1                  v2                         v3
-===========  ==================  =========================  ===========================
-authors      -d - 0.01||a~||^2   -d - 0.01||a~||^2 - 0.1[b]  -d - 0.1[b]
-llirl        -d - 0.01||a~||^2   -d - 0.01||a~||^2           -d - 0.01||a~||^2 - 0.1[b]
-paper-text   authors' terms with d^2 in place of d
-===========  ==================  =========================  ===========================
-
-"authors" (the default) is github.com/XueYang0130/DGCRL ``train/environments/navigation_.py``;
-"llirl" is github.com/HeyuanMingong/llirl ``myrllib/envs/navigation.py`` (its v2 computes a
-puddle term that is 0 in both branches; its v3 has both the 0.1 penalty and the control cost);
-"paper-text" follows the paper's wording (squared distance). Truncation at H = 100 comes from the
-registration's TimeLimit (``dgcrl_ref.envs``). Task layout and geometry live in
-``dgcrl_ref.envs.tasks``; ``start_state``, ``goal`` and ``puddles`` are re-exported here.
+with (q, k_ctrl, k_block) from ``REWARD_TERMS[reward][version]`` (the table in
+:class:`NavigationEnv`'s Rewards). "authors" (the default) is github.com/XueYang0130/DGCRL
+``train/environments/navigation_.py``; "llirl" is github.com/HeyuanMingong/llirl
+``myrllib/envs/navigation.py`` (its v2 computes a puddle term that is 0 in both branches; its v3
+has both the 0.1 penalty and the control cost); "paper-text" follows the paper's wording
+(squared distance). Truncation at H = 100 comes from the registration's TimeLimit
+(``dgcrl_ref.envs``). Task layout and geometry live in ``dgcrl_ref.envs.tasks``; ``start_state``,
+``goal`` and ``puddles`` are re-exported here.
 """
 from __future__ import annotations
 
@@ -161,13 +153,64 @@ def navigation_step(version, reward: str, task, states, actions) -> StepResult:
 
 
 class NavigationEnv(gym.Env):
-    """Gymnasium 2D navigation, ``dgcrl_ref/Navigation-v{1,2,3}`` (SPEC.md section 1).
+    """2D point navigation among puddles: the paper's Navigation-v1, -v2 and -v3 (SPEC.md section 1).
 
-    Observation: the position, float64, in [-10.5, 10.5]^2 (``OBSERVATION_BOUND``: what H = 100
-    steps can reach; without the TimeLimit an agent can walk out of it). Action: velocity in
-    [-0.1, 0.1]^2, float64; out-of-range actions are clipped. Every episode starts at the fixed
-    ``start_state(version)``; ``reset`` draws nothing. Without an explicit task the env uses
-    ``DEFAULT_TASKS[version]`` (the authors' code's defaults, legal).
+    ## Description
+
+    A point walks towards a goal; puddles (discs) stop it. ``version`` picks the environment and
+    what a task (``set_task``) changes: v1 the goal (no puddles), v2 the three puddles (the goal
+    is fixed at (0.5, 0.5)), v3 the puddles and the goal; the layouts are in
+    :mod:`dgcrl_ref.envs.tasks`. Registered as ``dgcrl_ref/NavigationV1-v0``, ``NavigationV2-v0``
+    and ``NavigationV3-v0``.
+
+    ## Action Space
+
+    ``Box(-0.1, 0.1, (2,), float64)``: a velocity (dx, dy). Out-of-range actions are clipped per
+    axis (``ACTION_BOUND``), not refused; NaN is refused.
+
+    ## Observation Space
+
+    ``Box(-10.5, 10.5, (2,), float64)``: the position (x, y). ``OBSERVATION_BOUND`` = 10.5 is what
+    H = 100 steps can reach from any start; without the TimeLimit an agent can walk out of it.
+
+    ## Rewards
+
+    With a~ the clipped action, blocked = the proposed position s + a~ lies in a puddle, s' the
+    position after the step (s if blocked, else s + a~) and d = ||s' - g||, every step earns
+
+    ===========  ==================  ==========================  ===========================
+    ``reward``   v1                  v2                          v3
+    ===========  ==================  ==========================  ===========================
+    authors      -d - 0.01||a~||^2   -d - 0.01||a~||^2 - 0.1[b]  -d - 0.1[b]
+    llirl        -d - 0.01||a~||^2   -d - 0.01||a~||^2           -d - 0.01||a~||^2 - 0.1[b]
+    paper-text   the authors' terms with d^2 in place of d
+    ===========  ==================  ==========================  ===========================
+
+    ([b] = 1 if blocked). ``info`` has "blocked" and "distance" (d).
+
+    ## Starting State
+
+    The version's fixed start, ``start_state(version)``: (0, 0) for v1 and v3, (-0.5, -0.5) for
+    v2. ``reset`` draws nothing; ``initial_states(n)`` gives n copies for ``step_batch``.
+
+    ## Episode End
+
+    Termination when |s'_x - g_x| < 0.01 and |s'_y - g_y| < 0.01 (``GOAL_TOLERANCE``, a box, as
+    in both released codes). Truncation after H = 100 steps, by the registration's TimeLimit.
+
+    ## Arguments
+
+    - ``version``: 1, 2 or 3 (each id passes its own).
+    - ``reward``: the variant of the table above, ``"authors"`` (default), ``"llirl"`` or
+      ``"paper-text"``, e.g. ``gym.make("dgcrl_ref/NavigationV3-v0", reward="llirl")``.
+    - ``task``: the first task, a flat vector of the version's layout; default
+      ``DEFAULT_TASKS[version]`` (the authors' code's defaults). ``set_task(task)`` or
+      ``reset(options={"task": task})`` switch it.
+
+    ## Version History
+
+    - v0: these ids' first release. The same environments were registered as
+      ``dgcrl_ref/Navigation-v1``, ``-v2`` and ``-v3``; those ids still work, deprecated.
     """
 
     metadata = {"render_modes": []}
