@@ -29,7 +29,7 @@ import numpy as np
 
 from dgcrl_ref import schedule, trace
 from dgcrl_ref.repository import Repository
-from dgcrl_ref.rollout import Episode, run_episode
+from dgcrl_ref.rollout import Episode, horizon, run_episode
 
 RESETS = ("both", "actor", "critic", "none")
 CURRICULA = ("released-code", "paper")
@@ -136,7 +136,7 @@ def learn_task(i: int, env, learner, buffer, repository: Repository | None,
         guide_index = selection.index
         guide = repository[guide_index].actions
         r_thr = selection.threshold                                   # 4: r_thr,i = its return
-        h = repository.horizon if config.curriculum == "paper" else len(guide)  # 5: h = H
+        h = horizon(env) if config.curriculum == "paper" else len(guide)  # 5: h = H
     initial_threshold = r_thr if config.use_demonstrations else np.nan
     rows = trace.empty(E)
 

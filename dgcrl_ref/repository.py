@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from dgcrl_ref.io import load_json, load_npz, save_json, save_npz
-from dgcrl_ref.rollout import Policy, run_episode
+from dgcrl_ref.rollout import Policy, run_batched, run_episode, steps_in_batches
 
 FORMAT = "dgcrl_ref.repository/1"
 ARRAYS_FILE = "demonstrations.npz"
@@ -123,8 +123,7 @@ class Repository:
 
         Replays every demonstration (its actions, then ``continuation`` once the sequence is
         exhausted, until termination or H) and takes the highest undiscounted return; ties go
-        to the earliest. Environments that step many copies at once (``step_batch``) replay all
-        candidates as one batched rollout, others one replay per candidate.
+        to the earliest. How the replays run: :func:`replay_returns`.
         """
         if not len(self):
             raise ValueError("cannot select a guide from an empty repository")
@@ -220,37 +219,13 @@ def _checked_arrays(path: Path, arrays: dict, meta: dict) -> dict:
 
 
 def replay_returns(env, repository: Repository, continuation: Policy) -> np.ndarray:
-    """Undiscounted return of every demonstration replayed on the env's current task."""
-    base = env.unwrapped
-    if hasattr(base, "step_batch"):
-        return _replay_batched(base, repository, continuation)
-    return np.array([run_episode(env, continuation, d.actions, d.length).ret for d in repository])
+    """Undiscounted return of every demonstration replayed on the env's current task.
 
-
-def _replay_batched(base, repository: Repository, continuation: Policy) -> np.ndarray:
-    """All replays as one rollout of n copies; the policy runs only on rows past their sequence.
-
-    Each return is summed exactly as :attr:`Episode.ret` sums a single replay (``np.sum`` over
-    that episode's own rewards), so a guide replayed again scores the same return to the bit
-    and cannot "beat" its own threshold by rounding.
+    Each replay is an episode as :mod:`dgcrl_ref.rollout` defines it: the sequence, then
+    ``continuation``, until termination or the env's horizon H. All replays run as one batched
+    rollout where :func:`~dgcrl_ref.rollout.steps_in_batches` allows it, else one by one.
     """
-    actions, lengths = repository.padded_actions()
-    n = len(repository)
-    states = base.initial_states(n)
-    rewards = np.zeros((repository.horizon, n))
-    episode_length = np.full(n, repository.horizon)
-    alive = np.ones(n, dtype=bool)
-    for t in range(repository.horizon):
-        step_actions = actions[:, t].copy()
-        exhausted = alive & (lengths <= t)
-        if exhausted.any():
-            step_actions[exhausted] = continuation(states[exhausted])
-        next_states, step_rewards, terminated, _ = base.step_batch(states, step_actions)
-        rewards[t, alive] = step_rewards[alive]
-        states = np.where(alive[:, None], next_states, states)
-        ended = alive & np.asarray(terminated, dtype=bool)
-        episode_length[ended] = t + 1
-        alive &= ~ended
-        if not alive.any():
-            break
-    return np.array([np.ascontiguousarray(rewards[: episode_length[k], k]).sum() for k in range(n)])
+    if steps_in_batches(env):
+        actions, lengths = repository.padded_actions()
+        return run_batched(env, actions, lengths, continuation)
+    return np.array([run_episode(env, continuation, d.actions, d.length).ret for d in repository])

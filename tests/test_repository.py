@@ -7,8 +7,8 @@ from fakes import LinearLearner, make_point_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from dgcrl_ref.repository import Repository, _replay_batched, replay_returns
-from dgcrl_ref.rollout import run_episode, zero_policy
+from dgcrl_ref.repository import Repository, replay_returns
+from dgcrl_ref.rollout import run_batched, run_episode, steps_in_batches, zero_policy
 
 H = 15
 
@@ -28,7 +28,7 @@ def test_batched_replay_equals_one_by_one(seed, n):
     policy = LinearLearner(2, 2, 1.0, rng=np.random.default_rng(seed)).act
     env = make_point_env(H, batched=True)
     one_by_one = np.array([run_episode(env, policy, d.actions, d.length).ret for d in repo])
-    np.testing.assert_allclose(_replay_batched(env.unwrapped, repo, policy), one_by_one,
+    np.testing.assert_allclose(run_batched(env, *repo.padded_actions(), policy), one_by_one,
                                rtol=1e-12, atol=1e-12)
 
 
@@ -40,7 +40,7 @@ def test_batched_returns_are_bit_identical_to_single_replays(seed, n):
     repo = make_repo(seed, n)
     env = make_point_env(H, batched=True)
     one_by_one = np.array([run_episode(env, zero_policy(2), d.actions, d.length).ret for d in repo])
-    np.testing.assert_array_equal(_replay_batched(env.unwrapped, repo, zero_policy(2)), one_by_one)
+    np.testing.assert_array_equal(run_batched(env, *repo.padded_actions(), zero_policy(2)), one_by_one)
 
 
 def test_navigation_batched_replay_is_bit_identical():
@@ -52,9 +52,10 @@ def test_navigation_batched_replay_is_bit_identical():
     repo = Repository(2, 100)
     for k in range(40):
         repo.add(rng.uniform(-0.1, 0.1, (int(rng.integers(1, 101)), 2)), "initial", k, 0, 0.0)
-    env = gym.make("dgcrl_ref/Navigation-v3")
+    env = gym.make("dgcrl_ref/NavigationV3-v0")
+    assert steps_in_batches(env)
     one_by_one = np.array([run_episode(env, zero_policy(2), d.actions, d.length).ret for d in repo])
-    np.testing.assert_array_equal(_replay_batched(env.unwrapped, repo, zero_policy(2)), one_by_one)
+    np.testing.assert_array_equal(run_batched(env, *repo.padded_actions(), zero_policy(2)), one_by_one)
 
 
 def test_select_takes_the_best_and_the_path_is_invisible():
@@ -165,5 +166,60 @@ def test_missing_directory():
 def test_replay_returns_uses_sequential_path_without_step_batch():
     repo = make_repo(9, 4)
     env = make_point_env(H)
+    assert not steps_in_batches(env)
     returns = replay_returns(env, repo, zero_policy(2))
     assert len(env.unwrapped.episodes) == 4 and returns.shape == (4,)
+
+
+def navigation_repo(n=30, seed=0):
+    rng = np.random.default_rng(seed)
+    repo = Repository(2, 100)
+    for k in range(n):
+        repo.add(rng.uniform(-0.1, 0.1, (int(rng.integers(1, 101)), 2)), "initial", k, 0, 0.0)
+    return repo
+
+
+def test_a_reward_wrapper_is_seen_by_selection_as_by_training():
+    """A wrapper that changes rewards must not be bypassed: selection replays through it, so the
+    guide's threshold is the return a training rollout of that guide earns on the same env."""
+    import gymnasium as gym
+
+    import dgcrl_ref  # noqa: F401
+
+    repo, continuation = navigation_repo(), zero_policy(2)
+    plain = gym.make("dgcrl_ref/NavigationV3-v0")
+    scaled = gym.wrappers.TransformReward(gym.make("dgcrl_ref/NavigationV3-v0"), lambda r: 3.0 * r - 1.0)
+    assert steps_in_batches(plain) and not steps_in_batches(scaled)
+    selection = repo.select(scaled, continuation)
+    guide = repo[selection.index]
+    trained_on = run_episode(scaled, continuation, guide.actions, guide.length)  # what training sees
+    assert selection.threshold == trained_on.ret
+    np.testing.assert_array_equal(
+        selection.returns, [run_episode(scaled, continuation, d.actions, d.length).ret for d in repo])
+    unwrapped_view = repo.select(plain, continuation).returns
+    assert not np.allclose(selection.returns, unwrapped_view)  # the wrapper's rewards, not the env's
+
+
+def test_the_horizon_is_the_envs_time_limit():
+    """H comes from the env's TimeLimit, not from the repository: both paths stop at 7 steps."""
+    import gymnasium as gym
+
+    from dgcrl_ref.envs.navigation import NavigationEnv
+
+    repo, continuation = navigation_repo(), zero_policy(2)
+    env = gym.wrappers.TimeLimit(NavigationEnv(3), max_episode_steps=7)
+    assert steps_in_batches(env)
+    one_by_one = [run_episode(env, continuation, d.actions, d.length) for d in repo]
+    assert max(len(e.actions) for e in one_by_one) == 7
+    np.testing.assert_array_equal(run_batched(env, *repo.padded_actions(), continuation),
+                                  [e.ret for e in one_by_one])
+
+
+def test_an_env_without_time_limit_is_refused():
+    from dgcrl_ref.envs.navigation import NavigationEnv
+
+    env = NavigationEnv(3)  # unwrapped: an episode could run forever
+    with pytest.raises(ValueError, match="TimeLimit"):
+        run_episode(env, zero_policy(2))
+    with pytest.raises(ValueError, match="TimeLimit"):
+        run_batched(env, *navigation_repo(3).padded_actions(), zero_policy(2))
