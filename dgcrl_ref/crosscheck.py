@@ -2,7 +2,7 @@
 
 ``record`` runs our NumPy TD3 in float64 from a seeded start on a stream of synthetic batches
 and smoothing noise, and saves everything a third party needs into one ``.npz``: the initial
-parameters (PyTorch layout, names as :mod:`dgcrl_ref.td3`), every batch, every noise draw, and
+parameters (PyTorch layout, names as :mod:`dgcrl_ref.td3_params`), every batch, every noise draw, and
 our parameters, target parameters and Adam moments after the last update. ``replay`` feeds the
 same stream to any :class:`~dgcrl_ref.learner.Learner` and reports the largest difference per
 array. SPEC.md section 6 has the recipe.
