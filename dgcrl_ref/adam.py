@@ -21,8 +21,8 @@ EPS = 1e-8
 """torch.optim.Adam default eps."""
 CHUNK = 1 << 15
 """Elements per block of a step. The ~13 elementwise passes of one block run in L1/L2 cache
-instead of streaming the whole vector 13 times (1.4x faster for the 250k critic parameters of
-hidden [400, 300] in float32, measured on a 2-core Xeon)."""
+instead of streaming the whole vector 13 times (``python -m dgcrl_ref.bench td3`` times the
+optimiser part alone)."""
 
 
 def blocks(n: int, size: int = CHUNK) -> list[slice]:

@@ -102,7 +102,7 @@ def run_episode(env, policy: Policy, guide: np.ndarray | None = None, h: int = 0
     """One episode: a_t = guide[t] for t < h, else policy(s_t), until :func:`episode_ends`.
 
     Every step goes through the env's wrappers; a wrapper that truncates earlier than H also
-    ends the episode.
+    ends the episode. An env without a TimeLimit has no H: ValueError (:func:`horizon`).
     """
     H = horizon(env)
     h = 0 if guide is None else min(h, len(guide))
