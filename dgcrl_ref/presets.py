@@ -66,7 +66,7 @@ class EnvPreset:
 def _navigation(version: int, delta_h: int) -> EnvPreset:
     return EnvPreset(
         name=f"navigation-v{version}",
-        env_id=f"dgcrl_ref/Navigation-v{version}",
+        env_id=f"dgcrl_ref/NavigationV{version}-v0",
         sample_tasks=_navigation_tasks(version),
         td3=TD3Config(gamma=0.99, tau=0.005, policy_noise=0.02, noise_clip=0.02),
         episodes=100, delta_h=delta_h, exploration_noise=0.05,

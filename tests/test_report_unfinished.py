@@ -13,7 +13,7 @@ from dgcrl_ref.report import captions, plots
 
 ENV, TASKS = "navigation-v3", 3
 #: The labels of the fixture's runs: small networks and the session's demonstration set.
-DGCRL, NAIVE = "dgcrl [demos=v3, hidden=8]", "naive [hidden=8]"
+DGCRL, NAIVE = "dgcrl", "naive"
 
 
 def run_until(config, folder, checkpoints=None):
@@ -87,21 +87,21 @@ def test_every_table_names_the_unfinished_runs(root):
         assert line in lines
     assert captions.UNFINISHED_LINE in lines
     assert f"unfinished: {ENV} {DGCRL} seed 6" not in text  # finished
-    code, text = table(root, "--layout", "curriculum")
-    assert f"unfinished: {ENV} {DGCRL} seed 14: 2 of 3 tasks done, task 3 missing" not in text
-    assert f"Not in this layout: {ENV} {DGCRL}" in text  # the layout shows no row of these runs
+    code, text = table(root, "--layout", "curriculum")  # plain dgcrl is its released-code column
+    assert f"unfinished: {ENV} {DGCRL} seed 14: 2 of 3 tasks done, task 3 missing" in text
+    assert f"unfinished: {ENV} {NAIVE} seed 6" not in text  # naive has no column here
 
 
 def test_ap_and_forgetting_use_the_finished_runs_and_say_so(root):
     code, text = table(root, "--format", "csv", "--ft-ceiling", "peak-return")
     rows = csv_by_label(text)
-    dgcrl = rows[("IQM", "dgcrl", "demos=v3, hidden=8")]
+    dgcrl = rows[("IQM", "dgcrl", "")]
     finished = by_key(report.load_runs([root]))[("dgcrl", 6)]
     assert float(dgcrl["ap"]) == metrics.average_performance(finished.p_final)
     assert dgcrl["ap_note"] == "interval n/a: 1 seed (1/2 seeds finished)"
     assert dgcrl["forgetting_note"].endswith("(1/2 seeds finished)")
     assert dgcrl["unfinished"] == "seed 14: 2 of 3 tasks done, task 3 missing"
-    naive = rows[("IQM", "naive", "hidden=8")]
+    naive = rows[("IQM", "naive", "")]
     assert naive["ap"] == "" and naive["ap_note"] == "n/a (unfinished: p_i(T) needs the last task)"
     assert naive["forgetting_note"] == naive["ap_note"]
     assert naive["ft"] != ""  # its curves still give forward transfer
@@ -125,7 +125,7 @@ def test_ft_is_over_the_tasks_done_by_the_run_and_its_reference(root):
 
 def test_unit_task_keeps_the_tasks_every_run_finished(root):
     code, text = table(root, "--format", "csv", "--unit", "task", "--ft-ceiling", "peak-return")
-    dgcrl = csv_by_label(text)[("IQM", "dgcrl", "demos=v3, hidden=8")]
+    dgcrl = csv_by_label(text)[("IQM", "dgcrl", "")]
     assert dgcrl["ft_note"] == "(task 1 of 3: those every compared run finished)"
     runs = by_key(report.load_runs([root]))
     ft = report.forward_transfer_by_run(list(runs.values()), "peak-return")
