@@ -216,3 +216,10 @@ def test_a_running_sweep_holds_its_directory(capsys, tmp_path, demos):
         sleeper.wait()
     with SweepLock(tmp_path / "s"):  # a dead driver's lock is taken over
         assert (tmp_path / "s" / "sweep.lock").read_text().strip() == str(os.getpid())
+
+
+def test_a_fraction_variant_applies_to_the_common_set():
+    point = Point("navigation-v3", "dgcrl", 6, variant=(("demos", 0.2),), common=(("demos", "paper-level"),))
+    assert point.settings(Path(".")) == {"demo_fraction": 0.2, "demos": "paper-level"}
+    plain = Point("navigation-v3", "itr", 6, common=(("demos", "paper-level"), ("hidden", [8])))
+    assert plain.settings(Path(".")) == {"demos": "paper-level"}  # itr has no network

@@ -87,15 +87,24 @@ class Point:
         return f"{self.env}/{self.label}/seed_{self.seed}"
 
     def settings(self, sweep_dir: Path) -> dict:
-        """The keyword settings of :func:`dgcrl_ref.config.resolve_config` for this point."""
-        settings = {**dict(self.common), **dict(self.variant)}
-        demos = settings.pop("demos", None)
-        if isinstance(demos, float):
-            settings["demo_fraction"] = demos
-        elif demos in SHIPPED_SETS:
-            settings["demos"] = None if demos == "default" else demos
-        elif demos is not None:
-            settings["demos"] = str(Path(demos).resolve())
+        """The keyword settings of :func:`dgcrl_ref.config.resolve_config` for this point.
+
+        A ``demos`` value is a fraction or a set (a shipped set's name or a directory); the
+        variant's replaces the common one of the same kind, and a fraction applies to the set:
+        ``--demos paper-level`` with the variants 0.2 and 0.6 takes 20% and 60% of that set.
+        """
+        common, variant = dict(self.common), dict(self.variant)
+        settings = {**common, **variant}
+        given = [v for v in (common.get("demos"), variant.get("demos")) if v is not None]
+        settings.pop("demos", None)
+        fractions = [v for v in given if isinstance(v, float)]
+        sources = [v for v in given if not isinstance(v, float)]
+        if fractions:
+            settings["demo_fraction"] = fractions[-1]
+        if sources and sources[-1] in SHIPPED_SETS:
+            settings["demos"] = None if sources[-1] == "default" else sources[-1]
+        elif sources:
+            settings["demos"] = str(Path(sources[-1]).resolve())
         if self.method == "etr":
             settings["demos"] = str((Path(sweep_dir) / self.needs[0]).resolve())
         return options_for(self.method, **settings)
