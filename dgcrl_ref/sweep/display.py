@@ -12,7 +12,7 @@ from dgcrl_ref.episode_log import CSV_NAME
 from dgcrl_ref.presets import get_preset
 from dgcrl_ref.progress import clock
 from dgcrl_ref.sweep import cost
-from dgcrl_ref.sweep.index import SweepIndex
+from dgcrl_ref.sweep.index import SweepIndex, driver_alive
 
 
 def episodes_done(run_dir: Path) -> int:
@@ -64,7 +64,7 @@ class SweepProgress:
 def counts_text(index: SweepIndex) -> str:
     c = index.counts()
     return (f"{c['done']}/{len(index.points)} done, {c['running']} running, {c['failed']} failed, "
-            f"{c['skipped']} skipped, {c['pending']} pending")
+            f"{c['skipped']} skipped, {c['pending']} pending" + (f", {c['stopped']} stopped" if c["stopped"] else ""))
 
 
 class Display:
@@ -108,12 +108,17 @@ def status_text(index: SweepIndex) -> str:
     """``sweep status DIR``: the counts, the ETA estimate's inputs and one line per point."""
     progress = SweepProgress(index)
     done, left = progress.work()
-    lines = [f"{index.dir}: {counts_text(index)}",
+    if not driver_alive(index.dir):  # points left "running" by a driver that is gone
+        for point_id, status in index.status.items():
+            index.status[point_id] = "stopped" if status == "running" else status
+    lines = [f"{index.dir}: {counts_text(index)}" + ("" if driver_alive(index.dir) else
+             " (no driver: rerun the sweep's command to go on)"),
              f"estimated work: {done / 60:.1f} core-hours done, {left / 60:.1f} left "
              f"(one BLAS thread per point; dgcrl_ref.sweep.cost)"]
     for point in index.points:
         status = index.status[point.id]
         detail = {"running": lambda: progress.describe(point).split(": ", 1)[1],
+                  "stopped": lambda: progress.describe(point).split(": ", 1)[1] + ", resumes from its checkpoint",
                   "done": lambda: f"{index.wall_time[point.id] or 0:.0f} s",
                   "failed": lambda: index.error[point.id], "skipped": lambda: index.error[point.id],
                   "pending": lambda: f"{progress.fraction(point):.0%} done before"}[status]()

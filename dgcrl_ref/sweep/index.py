@@ -23,7 +23,9 @@ from dgcrl_ref.sweep.points import Point
 FORMAT = "dgcrl_ref.sweep/1"
 INDEX = "sweep.json"
 LOCK = "sweep.lock"
-STATUSES = ("pending", "running", "done", "failed", "skipped")
+STATUSES = ("pending", "running", "done", "failed", "skipped", "stopped")
+"""A point's state; "stopped" is only shown, by ``sweep status``, for points a vanished driver
+left running (the next run of the sweep resumes them)."""
 
 
 class SweepIndex:
@@ -121,6 +123,14 @@ class SweepLock:
 
     def __exit__(self, *exc) -> None:
         self.path.unlink(missing_ok=True)
+
+
+def driver_alive(sweep_dir: Path) -> bool:
+    """Whether a driver holds the sweep now (its lock names a live process)."""
+    try:
+        return _alive(int(Path(sweep_dir, LOCK).read_text().strip()))
+    except (OSError, ValueError):
+        return False
 
 
 def _alive(pid: int) -> bool:
