@@ -3,8 +3,8 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from dgcrl_ref.initial_demos import (DEFAULT_EPISODES, build_initial_repository, measure_quality,
-                                    shipped_demos_dir)
+from dgcrl_ref.initial_demos import (DEFAULT_EPISODES, SHIPPED_SETS, build_initial_repository,
+                                    measure_quality, shipped_demos_dir)
 from dgcrl_ref.presets import DEFAULT_TASK_SEED, PRESETS
 from dgcrl_ref.provenance import differing_versions
 from dgcrl_ref.repository import Repository
@@ -31,10 +31,17 @@ def test_returns_improve_within_each_default_task():
         assert all(b > a for a, b in zip(returns, returns[1:]))
 
 
-def shipped(env):
+SETS = [(env, name) for name in SHIPPED_SETS for env in PRESETS]
+"""Every shipped set: (env, set name)."""
+PREFIX_EPISODES = 12
+"""Episodes of the first default task rebuilt by the prefix test: more than the default set's
+E = 10, so the paper-level sets with E = 100 are checked past what the default set holds."""
+
+
+def shipped(env, name="default"):
     if PRESETS[env].env_id.endswith("Vel-v0"):
         pytest.importorskip("mujoco", reason="the locomotion sets need the mujoco extra")
-    return Repository.load(shipped_demos_dir(env))
+    return Repository.load(shipped_demos_dir(env, name))
 
 
 def versions_note(repo) -> str:
@@ -43,32 +50,37 @@ def versions_note(repo) -> str:
     return ", ".join(f"{name} {built} (built) vs {here} (here)" for name, (built, here) in differ.items())
 
 
-@pytest.mark.parametrize("env", list(PRESETS))
-def test_shipped_set_records_how_it_was_built(env):
-    provenance = shipped(env).provenance
-    assert provenance["env"] == env and provenance["episodes"] == DEFAULT_EPISODES
+@pytest.mark.parametrize("env,name", SETS)
+def test_shipped_set_records_how_it_was_built(env, name):
+    repo = shipped(env, name)
+    provenance = repo.provenance
+    assert provenance["env"] == env and provenance["seed"] == 0
     assert provenance["command"].startswith(f"python -m dgcrl_ref build-demos {env}")
+    if name == "default":  # K from table A.1, E = 10
+        assert provenance["episodes"] == DEFAULT_EPISODES
+        assert provenance["tasks"] == PRESETS[env].initial_demo_tasks
+    else:
+        assert "--overwrite-shipped paper-level" in provenance["command"]
+    assert {d.episode for d in repo} <= set(range(provenance["episodes"]))
+    assert {d.task for d in repo} <= set(range(provenance["tasks"]))
     assert {"numpy", "gymnasium", "mujoco"} <= provenance["versions"].keys()
 
 
-@pytest.mark.parametrize("env", list(PRESETS))
-def test_shipped_set_starts_with_what_the_code_builds(env):
+@pytest.mark.parametrize("env,name", SETS)
+def test_shipped_set_starts_with_what_the_code_builds(env, name):
     """Bit for bit, under the versions the set records (the lock file's); else skipped, naming them.
 
     Default tasks are drawn and trained one after another from one seed, so the first episodes
     of the first default task must reproduce the shipped set's demonstrations from those
     episodes (a cheap guard against code drift; rebuilding all is build-demos).
     """
-    repo = shipped(env)
+    repo = shipped(env, name)
     note = versions_note(repo)
     if note:
         pytest.skip(f"bit-for-bit rebuild not compared: {note}")
-    first = [d for d in repo if d.task == 0 and d.episode < 3]
-    rebuilt = build_initial_repository(env, episodes=3, tasks=1, seed=0)
-    assert_same(rebuilt, first)
-    assert {d.episode for d in repo} <= set(range(DEFAULT_EPISODES))
-    # K default tasks: 50, 60 for half-cheetah (paper section 5)
-    assert len({d.task for d in repo}) == PRESETS[env].initial_demo_tasks
+    episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
+    first = [d for d in repo if d.task == 0 and d.episode < episodes]
+    assert_same(build_initial_repository(env, episodes=episodes, tasks=1, seed=0), first)
 
 
 @pytest.mark.parametrize("env", list(PRESETS))
@@ -88,18 +100,18 @@ def test_shipped_demonstrations_replay_to_their_stored_returns(env):
     assert replayed == [d.stored_return for d in demos]
 
 
-@pytest.mark.parametrize("env", list(PRESETS))
-def test_shipped_set_records_its_quality(env):
-    quality = shipped(env).quality
-    assert quality["evaluation_tasks"] == 50 and quality["demonstrations"] == len(shipped(env))
+@pytest.mark.parametrize("env,name", SETS)
+def test_shipped_set_records_its_quality(env, name):
+    quality = shipped(env, name).quality
+    assert quality["evaluation_tasks"] == 50 and quality["demonstrations"] == len(shipped(env, name))
     assert np.isfinite(quality["itr_ap"])
 
 
-@pytest.mark.parametrize("env", ["navigation-v1", "navigation-v2", "navigation-v3"])
-def test_recorded_quality_is_what_itr_measures(env):
+@pytest.mark.parametrize("env,name", [s for s in SETS if s[0].startswith("navigation")])
+def test_recorded_quality_is_what_itr_measures(env, name):
     """The ITR AP in repository.json is measure_quality's, to the bit (cheap on navigation; the
     MuJoCo figures took 20-60 s each to measure and are checked when rebuilt)."""
-    repo = shipped(env)
+    repo = shipped(env, name)
     note = versions_note(repo)
     if note:
         pytest.skip(f"quality not recomputed: {note}")

@@ -29,3 +29,9 @@ def test_a_set_without_its_measurements_is_refused(capsys, tmp_path):
     Repository(2, 100).save(tmp_path / "bare")
     assert sets.main([str(tmp_path / "bare")]) == 2
     assert "no provenance" in capsys.readouterr().err
+
+
+def test_the_saved_rows_regenerate_the_table(two_sets, tmp_path):
+    assert sets.main([str(two_sets / "k1"), str(two_sets / "k2"), "--out", str(tmp_path / "q")]) == 0
+    assert sets.main([str(tmp_path / "q.json"), "--out", str(tmp_path / "again")]) == 0
+    assert (tmp_path / "again.md").read_text() == (tmp_path / "q.md").read_text()

@@ -1,5 +1,6 @@
 """``python -m dgcrl_ref.report.sets SET_DIR ... --out BASE``: the cost-quality table and figure of
-initial demonstration sets.
+initial demonstration sets (BASE.md, BASE.json, BASE.png, BASE.pdf; BASE.json read back in place
+of the sets regenerates them).
 
 Each set's ``repository.json`` says what it cost (``provenance``: K default tasks, E training
 episodes on each, build time) and what it is worth (``quality``: its ITR AP on the 50 evaluation
@@ -15,7 +16,7 @@ from io import BytesIO
 from pathlib import Path
 
 from dgcrl_ref import commandline
-from dgcrl_ref.io import save_bytes
+from dgcrl_ref.io import load_json, save_bytes, save_json
 from dgcrl_ref.report.files import ReportError
 from dgcrl_ref.report.paper import load_published
 from dgcrl_ref.repository import Repository
@@ -24,9 +25,13 @@ PROG = "python -m dgcrl_ref.report.sets"
 
 
 def set_rows(paths) -> list[dict]:
-    """One row per set: env, K, E, budget K x E, demonstrations, build time, ITR AP, path."""
+    """One row per set: env, K, E, budget K x E, demonstrations, build time, ITR AP, path. A
+    ``.json`` path is the rows an earlier ``--out`` wrote (BASE.json), read back as they are."""
     rows = []
     for path in paths:
+        if Path(path).suffix == ".json":
+            rows += _saved_rows(Path(path))
+            continue
         try:
             repo = Repository.load(Path(path))
         except (OSError, ValueError) as err:
@@ -40,6 +45,19 @@ def set_rows(paths) -> list[dict]:
                      "build_s": made.get("build_time_s"), "itr_ap": quality["itr_ap"],
                      "path": str(path)})
     return sorted(rows, key=lambda r: (r["env"], r["budget"], r["E"]))
+
+
+ROW_KEYS = {"env", "K", "E", "budget", "demos", "build_s", "itr_ap", "path"}
+
+
+def _saved_rows(path: Path) -> list[dict]:
+    try:
+        rows = load_json(path)
+    except (OSError, ValueError) as err:
+        raise ReportError(str(err)) from err
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and set(r) == ROW_KEYS for r in rows):
+        raise ReportError(f"{path}: not a table of sets (a list of rows with {sorted(ROW_KEYS)})")
+    return rows
 
 
 @functools.lru_cache(maxsize=None)
@@ -97,8 +115,9 @@ def _run(argv: list[str]) -> int:
         sys.stdout.write(table)
         return 0
     save_bytes(args.out.with_name(args.out.name + ".md"), table.encode())
-    print("wrote " + ", ".join(map(str, [args.out.with_name(args.out.name + ".md"), *plot(rows, args.out)])),
-          file=sys.stderr)
+    save_json(args.out.with_name(args.out.name + ".json"), rows)
+    print("wrote " + ", ".join(map(str, [args.out.with_name(args.out.name + s) for s in (".md", ".json")]
+                                + plot(rows, args.out))), file=sys.stderr)
     return 0
 
 
