@@ -223,3 +223,16 @@ def test_a_fraction_variant_applies_to_the_common_set():
     assert point.settings(Path(".")) == {"demo_fraction": 0.2, "demos": "paper-level"}
     plain = Point("navigation-v3", "itr", 6, common=(("demos", "paper-level"), ("hidden", [8])))
     assert plain.settings(Path(".")) == {"demos": "paper-level"}  # itr has no network
+
+
+def test_the_report_of_a_partly_finished_sweep_lists_what_is_missing(local_sweep, tmp_path, capsys):
+    import shutil
+
+    from dgcrl_ref import report
+
+    partial = tmp_path / "partial"
+    shutil.copytree(local_sweep, partial)
+    shutil.rmtree(partial / "navigation-v3" / "naive" / "seed_14")  # a point not started yet
+    assert report.main([str(partial), "--reps", "20"]) == 0
+    out = capsys.readouterr().out
+    assert f"Sweep {partial}: 1 of 10 points have no run here yet: navigation-v3/naive/seed_14" in out

@@ -14,6 +14,7 @@ from dgcrl_ref import commandline, provenance
 from dgcrl_ref.io import save_bytes
 from dgcrl_ref.report.plots import MAX_PLOT_POINTS, plot_returns
 from dgcrl_ref.report.rows import build_report
+from dgcrl_ref.report.sweeps import missing_points
 from dgcrl_ref.report.runs import ReportError, Run, groups, load_runs
 from dgcrl_ref.report.settings import FORGETTING_READINGS, FT_CEILINGS, LAYOUTS, UNITS, Settings
 from dgcrl_ref.report.tables import FORMATTERS
@@ -145,7 +146,7 @@ def _run(argv) -> int:
     runs = load_runs(args.run_dirs)
     plots = _plot_base(args) is not None and _has_matplotlib()
     _check_memory(args.reps, _largest_scores(runs, args.unit, plots))
-    report = build_report(runs, settings)
+    report = build_report(runs, settings, tuple(missing_points(args.run_dirs)))
     _write(args, FORMATTERS[args.format](report), runs, plots)
     return 0
 

@@ -69,7 +69,8 @@ def _notes(report: Report) -> list[str]:
     notes += captions.context_lines(report.context)
     notes += captions.ceiling_lines(report) if "ft" in _columns(report)[1] else []
     notes += captions.paper_lines(report, naive_shown=False) if report.paper is not None else []
-    return notes + captions.unfinished_lines(shown) + captions.left_out_line(layouts.left_out(report))
+    return (notes + captions.unfinished_lines(shown) + list(report.missing)
+            + captions.left_out_line(layouts.left_out(report)))
 
 
 def _align(report: Report) -> str:

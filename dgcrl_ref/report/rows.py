@@ -71,10 +71,13 @@ class Report:
     paper: Published | None = None
     #: env -> its runs' shared context settings as label text (``demos=paper-level``).
     context: dict[str, str] = field(default_factory=dict)
+    #: Lines naming the points of the sweeps read that have no run yet (report.sweeps).
+    missing: tuple[str, ...] = ()
 
 
-def build_report(runs: list[Run], settings: Settings = Settings()) -> Report:
-    """The rows, the probability-of-improvement rows and the notes of ``runs``."""
+def build_report(runs: list[Run], settings: Settings = Settings(), missing: tuple[str, ...] = ()) -> Report:
+    """The rows, the probability-of-improvement rows and the notes of ``runs``; ``missing``:
+    what the sweeps read still lack (:func:`dgcrl_ref.report.sweeps.missing_points`)."""
     scores = per_task_scores(runs, settings)
     notes = shared_ceiling_notes(runs) if settings.ft_ceiling == "shared" else {}
     return Report(
@@ -85,4 +88,5 @@ def build_report(runs: list[Run], settings: Settings = Settings()) -> Report:
         tuple(sorted({run.tasks for run in runs})),
         load_published() if settings.paper else None,
         {run.env: variant_text(run.context) for run in runs if run.context},
+        tuple(missing),
     )

@@ -59,7 +59,7 @@ def _notes(report: Report) -> tuple[list[str], list[str]]:
     under_main = [captions.BOLD_LINE, *captions.context_lines(report.context), *captions.ceiling_lines(report)]
     if report.paper is not None:
         under_main += captions.paper_lines(report, _naive_shown(report))
-    under_main += captions.unfinished_lines(report.rows)
+    under_main += captions.unfinished_lines(report.rows) + list(report.missing)
     compared = {row.env for row in report.improvements}
     candidates = [row for row in report.rows
                   if row.env in compared and (row.method, row.variant) == (CANDIDATE, ())]
