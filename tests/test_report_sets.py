@@ -35,3 +35,10 @@ def test_the_saved_rows_regenerate_the_table(two_sets, tmp_path):
     assert sets.main([str(two_sets / "k1"), str(two_sets / "k2"), "--out", str(tmp_path / "q")]) == 0
     assert sets.main([str(tmp_path / "q.json"), "--out", str(tmp_path / "again")]) == 0
     assert (tmp_path / "again.md").read_text() == (tmp_path / "q.md").read_text()
+
+
+def test_each_row_says_which_set_it_is(two_sets):
+    from dgcrl_ref.initial_demos import shipped_demos_dir
+
+    rows = sets.set_rows([two_sets / "k1", shipped_demos_dir("navigation-v1", "paper-level")])
+    assert [r["set"] for r in rows] == ["built", "shipped: paper-level"]

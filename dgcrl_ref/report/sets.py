@@ -16,6 +16,7 @@ from io import BytesIO
 from pathlib import Path
 
 from dgcrl_ref import commandline
+from dgcrl_ref.initial_demos import SHIPPED_SETS, shipped_demos_dir
 from dgcrl_ref.io import load_json, save_bytes, save_json
 from dgcrl_ref.report.files import ReportError
 from dgcrl_ref.report.paper import load_published
@@ -25,8 +26,9 @@ PROG = "python -m dgcrl_ref.report.sets"
 
 
 def set_rows(paths) -> list[dict]:
-    """One row per set: env, K, E, budget K x E, demonstrations, build time, ITR AP, path. A
-    ``.json`` path is the rows an earlier ``--out`` wrote (BASE.json), read back as they are."""
+    """One row per set: env, K, E, budget K x E, demonstrations, build time, ITR AP, which set
+    (:func:`set_label`). A ``.json`` path is the rows an earlier ``--out`` wrote (BASE.json), read
+    back as they are."""
     rows = []
     for path in paths:
         if Path(path).suffix == ".json":
@@ -43,11 +45,21 @@ def set_rows(paths) -> list[dict]:
         rows.append({"env": made["env"], "K": made["tasks"], "E": made["episodes"],
                      "budget": made["tasks"] * made["episodes"], "demos": len(repo),
                      "build_s": made.get("build_time_s"), "itr_ap": quality["itr_ap"],
-                     "path": str(path)})
+                     "set": set_label(Path(path), made)})
     return sorted(rows, key=lambda r: (r["env"], r["budget"], r["E"]))
 
 
-ROW_KEYS = {"env", "K", "E", "budget", "demos", "build_s", "itr_ap", "path"}
+ROW_KEYS = {"env", "K", "E", "budget", "demos", "build_s", "itr_ap", "set"}
+
+
+def set_label(path: Path, made: dict) -> str:
+    """``shipped: NAME`` for a set the package ships, else how it was made: ``built`` (a
+    build-demos run, timed) or ``prefix`` (the first K default tasks of a larger build, which is
+    what a K-task build makes; it has no build time of its own)."""
+    for name in SHIPPED_SETS:
+        if path.resolve() == shipped_demos_dir(made["env"], name).resolve():
+            return f"shipped: {name}"
+    return "built" if made.get("build_time_s") is not None else "prefix"
 
 
 def _saved_rows(path: Path) -> list[dict]:
@@ -74,7 +86,7 @@ def markdown(rows: list[dict]) -> str:
         paper = paper_itr(r["env"])
         build = "" if r["build_s"] is None else f"{r['build_s'] / 60:.1f} min"
         lines.append(f"| {r['env']} | {r['K']} | {r['E']} | {r['budget']} | {r['demos']} | {build} | "
-                     f"{r['itr_ap']:.2f} | {'' if paper is None else f'{paper:.2f}'} | `{r['path']}` |")
+                     f"{r['itr_ap']:.2f} | {'' if paper is None else f'{paper:.2f}'} | {r['set']} |")
     return "\n".join(lines) + "\n"
 
 
