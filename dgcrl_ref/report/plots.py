@@ -16,7 +16,7 @@ from dgcrl_ref.report.unfinished import task_span
 MAX_PLOT_POINTS = 1000
 
 
-def _iqm_band(curves: np.ndarray, reps: int, seed: int) -> stats.Interval:
+def iqm_band(curves: np.ndarray, reps: int, seed: int) -> stats.Interval:
     """Per-point IQM over seeds of (seeds, points) curves, seeds resampled within each point."""
     return stats.stratified_bootstrap_ci(
         curves, {"iqm": lambda x: stats.iqm(x, axis=0)}, reps=reps, rng=np.random.default_rng(seed)
@@ -37,7 +37,7 @@ def _plot_panel(ax, series: dict[str, np.ndarray], colors: dict[str, str], reps:
                 names: dict[str, str]) -> None:
     for label, curves in series.items():
         x, binned = _binned(curves, MAX_PLOT_POINTS)
-        band = _iqm_band(binned, reps, seed)
+        band = iqm_band(binned, reps, seed)
         ax.plot(x, band.point, label=names.get(label, label), color=colors[label], linewidth=1.2)
         ax.fill_between(x, band.lower, band.upper, color=colors[label], alpha=0.25, linewidth=0)
 

@@ -31,16 +31,22 @@ def planned_tasks(path: Path, config: dict) -> int:
     return tasks
 
 
-def checkpoint_arrays(run_dir: Path, config: dict) -> tuple[np.ndarray, np.ndarray]:
-    """(learning_curves, p_end_of_task) of the finished tasks, from the verified checkpoint."""
+def checkpoint_folder(run_dir: Path, config: dict) -> tuple[int, Path]:
+    """(tasks done, folder) of the run's latest checkpoint, verified byte by byte."""
     tasks = planned_tasks(run_dir / "config.json", config)
     method = config["method"]
     learner = method in LEARNING_METHODS
     files = checkpoint.expected_files(learner, learner, method == "dgcrl")
     try:
-        done, folder = checkpoint.verified_folder(run_dir / "checkpoint", tasks, files)
+        return checkpoint.verified_folder(run_dir / "checkpoint", tasks, files)
     except checkpoint.CheckpointError as err:
         raise ReportError(f"{run_dir}: no results.npz, and its checkpoint is unusable: {err}") from err
+
+
+def checkpoint_arrays(run_dir: Path, config: dict) -> tuple[np.ndarray, np.ndarray]:
+    """(learning_curves, p_end_of_task) of the finished tasks, from the verified checkpoint."""
+    tasks = planned_tasks(run_dir / "config.json", config)
+    done, folder = checkpoint_folder(run_dir, config)
     path = folder / "arrays.npz"
     curves, end = arrays_of(path, read(path, load_npz), ("learning_curves", "p_end_of_task"))
     if curves.ndim != 2 or curves.shape[0] != tasks or end.shape != (tasks,):

@@ -1,0 +1,258 @@
+"""``python -m dgcrl_ref.report.curriculum RUN_DIR ... --out BASE``: what the curriculum did in
+dgcrl runs, read from their per-episode trace (SPEC.md section 3, "Trace"): the guide horizon
+over episodes, the repository's size over tasks, the learning-curve dip and the tasks that end
+worst (BASE.md, BASE.json, BASE.png, BASE.pdf; without --out the table goes to stdout).
+
+The dip of one run. With r_{i,j} the learning-curve point of episode j on task i (line 10) and
+g_i = r_thr,i right after guide selection (line 4: the chosen guide's own return on task i), the
+gap curve is d_j = 1/N sum_i (r_{i,j} - g_i), over the tasks the run finished:
+
+- depth = min_j d_j (how far below its guide the mixed policy falls, averaged over tasks), at
+  episode j* = argmin_j d_j;
+- width = the episodes j with d_j < depth / 2 (the dip's width at half its depth);
+- rollbacks below r_thr: the episodes whose rollback test passed (h <- h - Delta_h, line 13)
+  although r < r_thr. The test is r >= beta_t r_thr, so that happens only when beta_t > 1 and
+  r_thr < 0: the horizon shrinks after an episode worse than the guide. Their share of all
+  rollbacks, and of the rollbacks in the dip's episodes, says how much this rule drives the dip.
+
+Unfinished runs count with the tasks their checkpoint holds; runs of other methods are skipped
+(they have no curriculum).
+"""
+from __future__ import annotations
+
+import sys
+from dataclasses import dataclass
+from io import BytesIO
+from pathlib import Path
+
+import numpy as np
+
+from dgcrl_ref import checkpoint, commandline
+from dgcrl_ref.io import load_json, load_npz, save_bytes, save_json
+from dgcrl_ref.report.files import ReportError, arrays_of, read
+from dgcrl_ref.report.plots import iqm_band
+from dgcrl_ref.report.runs import Run, find_run_dirs, load_run
+from dgcrl_ref.report.unfinished import checkpoint_folder
+from dgcrl_ref.repository import Repository
+
+PROG = "python -m dgcrl_ref.report.curriculum"
+GUIDED_METHOD = "dgcrl"
+#: The trace fields read (the learning curve, the guide horizon and the decisions).
+FIELDS = ("learning_curves", "horizons", "thresholds", "rolled_back", "added", "initial_thresholds",
+          "p_final")
+#: Tasks listed in "where it ends worst".
+WORST_TASKS = 5
+
+
+@dataclass(frozen=True)
+class Traced:
+    """One dgcrl run's trace over its k finished tasks."""
+
+    run: Run
+    r: np.ndarray
+    """(k, E) learning-curve points r_{i,j}."""
+    h: np.ndarray
+    """(k, E) guide horizon of each episode."""
+    r_thr: np.ndarray
+    """(k, E) r_thr of each episode's tests."""
+    rolled_back: np.ndarray
+    """(k, E) the rollback test passed."""
+    g: np.ndarray
+    """(k,) r_thr right after guide selection."""
+    sizes: np.ndarray
+    """(k,) repository size after each task."""
+    p_final: np.ndarray | None
+    """(N,) p_i(T) (None: unfinished)."""
+
+
+def _trace_file(run: Run) -> tuple[Path, dict, Path | None]:
+    """(the .npz holding the trace, its arrays, the repository saved with it or None)."""
+    if run.finished:
+        path = run.path / "results.npz"
+        return path, read(path, load_npz), None
+    config = read(run.path / "config.json", load_json)
+    _, folder = checkpoint_folder(run.path, config)
+    return folder / "arrays.npz", read(folder / "arrays.npz", load_npz), folder / checkpoint.REPOSITORY
+
+
+def _initial_size(run: Run, repository: Path | None, added: int) -> int:
+    """Demonstrations before the first task: the saved repository's size less those added."""
+    if repository is None:
+        summary = read(run.path / "summary.json", load_json)
+        final = summary.get("repository_size") if isinstance(summary, dict) else None
+        if not isinstance(final, int):
+            raise ReportError(f"{run.path / 'summary.json'}: no repository_size")
+    else:
+        try:
+            final = len(Repository.load(repository))
+        except (OSError, ValueError) as err:
+            raise ReportError(str(err)) from err
+    return final - added
+
+
+def load_traced(run: Run) -> Traced:
+    path, arrays, repository = _trace_file(run)
+    names = FIELDS if run.finished else FIELDS[:-1]
+    got = dict(zip(names, arrays_of(path, arrays, names)))
+    k = run.tasks_done
+    part = {name: got[name][:k] for name in names if name != "p_final"}
+    if part["learning_curves"].shape != run.curves.shape:
+        raise ReportError(f"{path}: trace arrays do not match learning_curves {run.curves.shape}")
+    added = part["added"].sum(axis=1)
+    sizes = _initial_size(run, repository, int(added.sum())) + np.cumsum(added)
+    return Traced(run, part["learning_curves"], part["horizons"], part["thresholds"],
+                  part["rolled_back"].astype(bool), part["initial_thresholds"], sizes,
+                  got.get("p_final"))
+
+
+def load_traced_runs(paths) -> list[Traced]:
+    """Every dgcrl run at or below ``paths``; ReportError when there is none."""
+    runs = [load_run(p) for p in find_run_dirs(paths)]
+    traced = [load_traced(run) for run in runs if run.method == GUIDED_METHOD]
+    if not traced:
+        raise ReportError(f"no {GUIDED_METHOD} runs under {', '.join(map(str, paths))}")
+    return sorted(traced, key=lambda t: (t.run.env, t.run.variant, t.run.seed))
+
+
+# --------------------------------------------------------------------------- the dip
+
+
+def gap_curve(t: Traced) -> np.ndarray:
+    """d_j = mean over tasks of r_{i,j} - g_i."""
+    return (t.r - t.g[:, None]).mean(axis=0)
+
+
+def dip(t: Traced) -> dict:
+    """Depth, its episode, width at half depth and the rollbacks below r_thr (module docstring)."""
+    d = gap_curve(t)
+    depth = float(d.min())
+    in_dip = d < depth / 2 if depth < 0 else np.zeros_like(d, dtype=bool)
+    below = t.rolled_back & (t.r < t.r_thr)
+    rollbacks, rollbacks_in_dip = int(t.rolled_back.sum()), int(t.rolled_back[:, in_dip].sum())
+    return {"env": t.run.env, "label": t.run.label, "seed": t.run.seed, "tasks": t.run.tasks_done,
+            "guide_return": float(t.g.mean()), "depth": depth, "at_episode": int(d.argmin()) + 1,
+            "width": int(in_dip.sum()), "rollbacks": rollbacks,
+            "below_share": float(below.sum() / rollbacks) if rollbacks else None,
+            "below_share_in_dip": (float(below[:, in_dip].sum() / rollbacks_in_dip)
+                                   if rollbacks_in_dip else None)}
+
+
+def worst_tasks(group: list[Traced]) -> list[dict]:
+    """The tasks with the lowest mean p_i(T) over a group's finished runs, with what their trace
+    says: the guide's return g_i, the last horizon, demonstrations added."""
+    done = [t for t in group if t.p_final is not None]
+    if not done:
+        return []
+    p = np.stack([t.p_final for t in done])
+    rows = []
+    for i in np.argsort(p.mean(axis=0))[:WORST_TASKS]:
+        rows.append({"task": int(i) + 1, "p_final": float(p[:, i].mean()),
+                     "p_final_range": [float(p[:, i].min()), float(p[:, i].max())],
+                     "guide_return": float(np.mean([t.g[i] for t in done])),
+                     "last_horizon": float(np.mean([t.h[i, -1] for t in done])),
+                     "added": float(np.mean([np.diff(np.r_[0, t.sizes])[i] for t in done]))})
+    return rows
+
+
+def _groups(traced: list[Traced]) -> dict[tuple, list[Traced]]:
+    out: dict[tuple, list[Traced]] = {}
+    for t in traced:
+        out.setdefault((t.run.env, t.run.label), []).append(t)
+    return out
+
+
+def _num(x, digits=2) -> str:
+    return "" if x is None else f"{x:.{digits}f}"
+
+
+def markdown(traced: list[Traced]) -> str:
+    lines = ["| env | run | seed | tasks | mean guide return g | dip depth | at episode | "
+             "width (episodes) | rollbacks | below r_thr: all | below r_thr: in the dip |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|"]
+    for t in traced:
+        m = dip(t)
+        lines.append(f"| {m['env']} | {m['label']} | {m['seed']} | {m['tasks']} | "
+                     f"{_num(m['guide_return'])} | {_num(m['depth'])} | {m['at_episode']} | "
+                     f"{m['width']} | {m['rollbacks']} | {_num(m['below_share'])} | "
+                     f"{_num(m['below_share_in_dip'])} |")
+    for (env, label), group in _groups(traced).items():
+        rows = worst_tasks(group)
+        if rows:
+            lines += ["", f"Tasks where {label} ends worst on {env} (mean p_i(T) over "
+                      f"{sum(t.p_final is not None for t in group)} finished seeds):", "",
+                      "| task | p_i(T) mean | range over seeds | guide return g_i | last horizon | "
+                      "demonstrations added |", "|---:|---:|---|---:|---:|---:|"]
+            lines += [f"| {r['task']} | {r['p_final']:.2f} | [{r['p_final_range'][0]:.2f}, "
+                      f"{r['p_final_range'][1]:.2f}] | {r['guide_return']:.2f} | "
+                      f"{r['last_horizon']:.1f} | {r['added']:.1f} |" for r in rows]
+    return "\n".join(lines) + "\n"
+
+
+# --------------------------------------------------------------------------- figure
+
+
+def plot(traced: list[Traced], base: Path, *, reps: int, seed: int) -> list[Path]:
+    """Per env (rows): mean guide horizon over episodes, repository size over tasks and the gap
+    d_j over episodes; lines per run label, IQM over seeds with a 95% bootstrap band, over the
+    tasks every run of the line finished."""
+    from matplotlib.figure import Figure
+
+    grouped = _groups(traced)
+    envs = sorted({env for env, _ in grouped})
+    fig = Figure(figsize=(13.0, 3.4 * len(envs)), layout="constrained")
+    axes = fig.subplots(len(envs), 3, squeeze=False)
+    panels = (("guide horizon h (mean over tasks)", "episode within task", lambda t, k: t.h[:k].mean(axis=0)),
+              ("repository size", "task", lambda t, k: t.sizes[:k].astype(float)),
+              ("gap d_j = r - g (mean over tasks)", "episode within task",
+               lambda t, k: (t.r[:k] - t.g[:k, None]).mean(axis=0)))
+    for row, env in enumerate(envs):
+        for k, ((_, label), group) in enumerate((g for g in grouped.items() if g[0][0] == env)):
+            done = min(t.run.tasks_done for t in group)
+            for ax, (ylabel, xlabel, series) in zip(axes[row], panels):
+                curves = np.stack([series(t, done) for t in group])
+                band = iqm_band(curves, reps, seed)
+                x = np.arange(1, curves.shape[1] + 1)
+                ax.plot(x, band.point, color=f"C{k % 10}", linewidth=1.2,
+                        label=f"{label} ({len(group)} seeds, {done} tasks)")
+                ax.fill_between(x, band.lower, band.upper, color=f"C{k % 10}", alpha=0.25, linewidth=0)
+                ax.set(title=env, xlabel=xlabel, ylabel=ylabel)
+        axes[row, 0].legend(fontsize="x-small")
+    written = []
+    for suffix in (".png", ".pdf"):
+        buffer = BytesIO()
+        fig.savefig(buffer, format=suffix[1:], dpi=150)
+        written.append(base.with_name(base.name + suffix))
+        save_bytes(written[-1], buffer.getvalue())
+    return written
+
+
+def _run(argv: list[str]) -> int:
+    p = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    p.add_argument("run_dirs", nargs="+", type=Path, metavar="RUN_DIR",
+                   help="run directories or folders containing them")
+    p.add_argument("--out", type=Path, help="BASE: writes BASE.md, BASE.json, BASE.png, BASE.pdf")
+    p.add_argument("--reps", type=commandline.positive_int, default=2000,
+                   help="bootstrap replicates of the figure's bands (default 2000)")
+    p.add_argument("--seed", type=commandline.seed, default=0, help="bootstrap seed (default 0)")
+    args = p.parse_args(argv)
+    traced = load_traced_runs(args.run_dirs)
+    table = markdown(traced)
+    if args.out is None:
+        sys.stdout.write(table)
+        return 0
+    save_bytes(args.out.with_name(args.out.name + ".md"), table.encode())
+    save_json(args.out.with_name(args.out.name + ".json"),
+              {"dips": [dip(t) for t in traced],
+               "worst_tasks": {f"{env} {label}": worst_tasks(g) for (env, label), g in _groups(traced).items()}})
+    written = plot(traced, args.out, reps=args.reps, seed=args.seed)
+    print("wrote " + ", ".join(str(args.out.with_name(args.out.name + s)) for s in (".md", ".json"))
+          + ", " + ", ".join(map(str, written)), file=sys.stderr)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    return commandline.run_command(PROG, lambda: _run(sys.argv[1:] if argv is None else argv))
+
+
+if __name__ == "__main__":
+    sys.exit(main())
