@@ -23,6 +23,8 @@ from dgcrl_ref.report.paper import load_published
 from dgcrl_ref.repository import Repository
 
 PROG = "python -m dgcrl_ref.report.sets"
+#: Panels (one per environment) in a row of the figure.
+PANELS_PER_ROW = 3
 
 
 def set_rows(paths) -> list[dict]:
@@ -93,9 +95,16 @@ def markdown(rows: list[dict]) -> str:
 def plot(rows: list[dict], base: Path) -> list[Path]:
     from matplotlib.figure import Figure
 
+    from matplotlib.ticker import NullFormatter
+
     envs = sorted({r["env"] for r in rows})
-    fig = Figure(figsize=(3.2 * len(envs), 3.0), layout="constrained")
-    for ax, env in zip(fig.subplots(1, len(envs), squeeze=False)[0], envs):
+    columns = min(len(envs), PANELS_PER_ROW)
+    lines = -(-len(envs) // columns)
+    fig = Figure(figsize=(4.0 * columns, 3.2 * lines), layout="constrained")
+    axes = fig.subplots(lines, columns, squeeze=False).ravel()
+    for ax in axes[len(envs):]:
+        ax.set_axis_off()
+    for ax, env in zip(axes, envs):
         mine = [r for r in rows if r["env"] == env]
         for series, key, marker in (("K varies (E fixed)", "E", "o"), ("E varies (K fixed)", "K", "s")):
             for fixed in sorted({r[key] for r in mine}):
@@ -106,6 +115,7 @@ def plot(rows: list[dict], base: Path) -> list[Path]:
         if paper_itr(env) is not None:
             ax.axhline(paper_itr(env), color="grey", linestyle="--", label="paper's ITR")
         ax.set(title=env, xscale="log", xlabel="training episodes K x E", ylabel="ITR AP")
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.legend(fontsize="x-small")
     written = []
     for suffix in (".png", ".pdf"):
