@@ -131,6 +131,24 @@ def test_a_point_never_starts_before_what_it_needs(tmp_path):
     assert set(index.status.values()) == {"done"}
 
 
+def test_the_grid_order_is_the_same_in_every_process():
+    code = ("from dgcrl_ref.sweep.points import Grid, expand; print([p.id for p in expand("
+            "Grid(('navigation-v3', 'navigation-v1'), ('naive',), (6, 14, 20)))])")
+    orders = {subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True,
+                             env={**os.environ, "PYTHONHASHSEED": str(h)}).stdout for h in range(4)}
+    assert len(orders) == 1
+
+
+def test_points_that_do_not_learn_start_first_once_ready(tmp_path):
+    index = fake_index(tmp_path, Grid(("navigation-v3",), ("dgcrl", "itr", "etr"), (6, 14)))
+    engine = FakeEngine()
+    drive(index, engine, jobs=1)
+    assert engine.order == ["navigation-v3/itr/seed_6", "navigation-v3/itr/seed_14",
+                            "navigation-v3/dgcrl/seed_6", "navigation-v3/etr/seed_6",
+                            "navigation-v3/dgcrl/seed_14", "navigation-v3/etr/seed_14",
+                            "navigation-v3/reference/seed_6", "navigation-v3/reference/seed_14"]
+
+
 def test_a_failure_skips_its_dependants_and_stops_nothing_else(tmp_path):
     index = fake_index(tmp_path, Grid(("navigation-v3",), ("etr", "naive"), (6, 14)))
     drive(index, FakeEngine(fail={"navigation-v3/dgcrl/seed_6"}), jobs=2)

@@ -2,6 +2,7 @@
 each outcome in the index as it arrives; skip the points whose needs failed."""
 from __future__ import annotations
 
+from dgcrl_ref.config import LEARNING_METHODS
 from dgcrl_ref.sweep.index import SweepIndex
 
 POLL_S = 1.0
@@ -23,13 +24,16 @@ def _skip_orphans(index: SweepIndex) -> bool:
 
 
 def _ready(index: SweepIndex) -> list:
-    return [p for p in index.points if index.status[p.id] == "pending"
-            and all(index.status.get(n) == "done" for n in p.needs)]
+    """The pending points whose needs are done; those that do not learn (itr, etr: seconds
+    each) before the learning ones, so a table's cheap rows fill in while the long runs go on."""
+    ready = [p for p in index.points if index.status[p.id] == "pending"
+             and all(index.status.get(n) == "done" for n in p.needs)]
+    return sorted(ready, key=lambda p: p.method in LEARNING_METHODS)
 
 
 def drive(index: SweepIndex, engine, jobs: int, display=None) -> dict[str, int]:
     """Run every pending point of ``index`` on ``engine``, at most ``jobs`` at a time, in the
-    index's order; returns the final counts by status. The index is saved after every change,
+    index's order with the points that do not learn first (:func:`_ready`); returns the final counts by status. The index is saved after every change,
     so a sweep killed at any moment resumes from it (and from the runs' checkpoints)."""
     running: dict = {}
     _skip_orphans(index)

@@ -149,7 +149,9 @@ def expand(grid: Grid) -> list[Point]:
             else:
                 add(Point(env, method, seed, variant, common))
     if grid.with_reference:
-        for env, seed in {(p.env, p.seed) for p in points.values() if p.method in ("dgcrl", "naive")}:
+        # dict, not set: the order of first appearance, the same in every process
+        for env, seed in dict.fromkeys((p.env, p.seed) for p in points.values()
+                                       if p.method in ("dgcrl", "naive")):
             add(Point(env, "reference", seed, (), common))
     return list(points.values())
 
