@@ -22,14 +22,14 @@ from __future__ import annotations
 
 import sys
 from dataclasses import dataclass
-from io import BytesIO
 from pathlib import Path
 
 import numpy as np
 
 from dgcrl_ref import checkpoint, commandline
-from dgcrl_ref.io import load_json, load_npz, save_bytes, save_json
+from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.report.files import ReportError, arrays_of, read
+from dgcrl_ref.report.output import save_figure, write_bundle
 from dgcrl_ref.report.plots import iqm_band
 from dgcrl_ref.report.runs import Run, find_run_dirs, load_run
 from dgcrl_ref.report.unfinished import checkpoint_folder
@@ -217,13 +217,7 @@ def plot(traced: list[Traced], base: Path, *, reps: int, seed: int) -> list[Path
                 ax.fill_between(x, band.lower, band.upper, color=f"C{k % 10}", alpha=0.25, linewidth=0)
                 ax.set(title=env, xlabel=xlabel, ylabel=ylabel)
         axes[row, 0].legend(fontsize="x-small")
-    written = []
-    for suffix in (".png", ".pdf"):
-        buffer = BytesIO()
-        fig.savefig(buffer, format=suffix[1:], dpi=150)
-        written.append(base.with_name(base.name + suffix))
-        save_bytes(written[-1], buffer.getvalue())
-    return written
+    return save_figure(fig, base)
 
 
 def _run(argv: list[str]) -> int:
@@ -240,13 +234,11 @@ def _run(argv: list[str]) -> int:
     if args.out is None:
         sys.stdout.write(table)
         return 0
-    save_bytes(args.out.with_name(args.out.name + ".md"), table.encode())
-    save_json(args.out.with_name(args.out.name + ".json"),
-              {"dips": [dip(t) for t in traced],
-               "worst_tasks": {f"{env} {label}": worst_tasks(g) for (env, label), g in _groups(traced).items()}})
-    written = plot(traced, args.out, reps=args.reps, seed=args.seed)
-    print("wrote " + ", ".join(str(args.out.with_name(args.out.name + s)) for s in (".md", ".json"))
-          + ", " + ", ".join(map(str, written)), file=sys.stderr)
+    numbers = {"dips": [dip(t) for t in traced],
+               "worst_tasks": {f"{env} {label}": worst_tasks(g)
+                               for (env, label), g in _groups(traced).items()}}
+    write_bundle(args.out, table, numbers,
+                 lambda base: plot(traced, base, reps=args.reps, seed=args.seed))
     return 0
 
 

@@ -2,13 +2,12 @@
 per (method, variant); unfinished runs count with their finished tasks."""
 from __future__ import annotations
 
-from io import BytesIO
 from pathlib import Path
 
 import numpy as np
 
 from dgcrl_ref import metrics, stats
-from dgcrl_ref.io import save_bytes
+from dgcrl_ref.report.output import save_figure
 from dgcrl_ref.report.runs import REFERENCE, Run, groups
 from dgcrl_ref.report.unfinished import task_span
 
@@ -84,11 +83,4 @@ def plot_returns(runs: list[Run], base: Path, *, reps: int = 2000, seed: int = 0
         axes[1, col].set(xlabel="global episode index", ylabel="return (IQM over seeds)")
         axes[0, col].legend(fontsize="small")
         axes[1, col].legend(fontsize="small")
-    written = []
-    for suffix in (".png", ".pdf"):
-        buffer = BytesIO()
-        fig.savefig(buffer, format=suffix[1:], dpi=150)
-        path = base.with_name(base.name + suffix)
-        save_bytes(path, buffer.getvalue())
-        written.append(path)
-    return written
+    return save_figure(fig, base)

@@ -12,13 +12,13 @@ from __future__ import annotations
 
 import functools
 import sys
-from io import BytesIO
 from pathlib import Path
 
 from dgcrl_ref import commandline
 from dgcrl_ref.initial_demos import SHIPPED_SETS, shipped_demos_dir
-from dgcrl_ref.io import load_json, save_bytes, save_json
+from dgcrl_ref.io import load_json
 from dgcrl_ref.report.files import ReportError
+from dgcrl_ref.report.output import save_figure, write_bundle
 from dgcrl_ref.report.paper import load_published
 from dgcrl_ref.repository import Repository
 
@@ -117,13 +117,7 @@ def plot(rows: list[dict], base: Path) -> list[Path]:
         ax.set(title=env, xscale="log", xlabel="training episodes K x E", ylabel="ITR AP")
         ax.xaxis.set_minor_formatter(NullFormatter())
         ax.legend(fontsize="x-small")
-    written = []
-    for suffix in (".png", ".pdf"):
-        buffer = BytesIO()
-        fig.savefig(buffer, format=suffix[1:], dpi=150)
-        save_bytes(base.with_name(base.name + suffix), buffer.getvalue())
-        written.append(base.with_name(base.name + suffix))
-    return written
+    return save_figure(fig, base)
 
 
 def _run(argv: list[str]) -> int:
@@ -136,10 +130,7 @@ def _run(argv: list[str]) -> int:
     if args.out is None:
         sys.stdout.write(table)
         return 0
-    save_bytes(args.out.with_name(args.out.name + ".md"), table.encode())
-    save_json(args.out.with_name(args.out.name + ".json"), rows)
-    print("wrote " + ", ".join(map(str, [args.out.with_name(args.out.name + s) for s in (".md", ".json")]
-                                + plot(rows, args.out))), file=sys.stderr)
+    write_bundle(args.out, table, rows, lambda base: plot(rows, base))
     return 0
 
 

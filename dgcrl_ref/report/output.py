@@ -1,0 +1,37 @@
+"""Writing the report's outputs atomically: a figure as BASE.png and BASE.pdf, and the
+BASE.md / BASE.json / figure bundle of the sets and curriculum reports."""
+from __future__ import annotations
+
+import sys
+from io import BytesIO
+from pathlib import Path
+
+from dgcrl_ref.io import save_bytes, save_json
+
+FIGURE_FORMATS = (".png", ".pdf")
+"""PNG for READMEs, PDF for papers."""
+
+
+def with_suffix(base: Path, suffix: str) -> Path:
+    """BASE + suffix (``results/quality`` -> ``results/quality.md``), whatever dots BASE holds."""
+    return base.with_name(base.name + suffix)
+
+
+def save_figure(fig, base: Path) -> list[Path]:
+    """Write a matplotlib figure as BASE.png (150 dpi) and BASE.pdf; returns their paths."""
+    written = []
+    for suffix in FIGURE_FORMATS:
+        buffer = BytesIO()
+        fig.savefig(buffer, format=suffix[1:], dpi=150)
+        written.append(with_suffix(base, suffix))
+        save_bytes(written[-1], buffer.getvalue())
+    return written
+
+
+def write_bundle(base: Path, table: str, data, draw) -> None:
+    """BASE.md (the table), BASE.json (``data``) and the figure ``draw(base)`` writes; says
+    what it wrote on stderr."""
+    save_bytes(with_suffix(base, ".md"), table.encode())
+    save_json(with_suffix(base, ".json"), data)
+    written = [with_suffix(base, ".md"), with_suffix(base, ".json")] + draw(base)
+    print("wrote " + ", ".join(map(str, written)), file=sys.stderr)
