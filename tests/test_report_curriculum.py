@@ -72,3 +72,16 @@ def test_the_command_writes_the_table_figure_and_numbers_of_dgcrl_runs_only(runs
 def test_runs_without_a_curriculum_are_refused(runs, capsys):
     assert curriculum.main([str(runs / "naive")]) == 2
     assert "no dgcrl runs" in capsys.readouterr().err
+
+
+def test_a_trace_of_the_wrong_shape_is_refused(runs, tmp_path, capsys):
+    import shutil
+
+    run_dir = find_run_dirs([runs / "dgcrl"])[0]
+    bad = tmp_path / "bad" / "dgcrl" / "seed_6"
+    shutil.copytree(run_dir, bad)
+    arrays = dict(np.load(bad / "results.npz"))
+    arrays["rolled_back"] = arrays["rolled_back"][:, :2]
+    np.savez(bad / "results.npz", **arrays)
+    assert curriculum.main([str(bad)]) == 2
+    assert "rolled_back has shape (2, 2), expected (2, 4)" in capsys.readouterr().err

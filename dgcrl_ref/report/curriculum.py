@@ -96,8 +96,12 @@ def load_traced(run: Run) -> Traced:
     got = dict(zip(names, arrays_of(path, arrays, names)))
     k = run.tasks_done
     part = {name: got[name][:k] for name in names if name != "p_final"}
-    if part["learning_curves"].shape != run.curves.shape:
-        raise ReportError(f"{path}: trace arrays do not match learning_curves {run.curves.shape}")
+    shapes = {name: a.shape for name, a in part.items()}
+    expected = dict.fromkeys(shapes, run.curves.shape) | {"initial_thresholds": run.curves.shape[:1]}
+    if shapes != expected:
+        wrong = next(name for name in shapes if shapes[name] != expected[name])
+        raise ReportError(f"{path}: {wrong} has shape {shapes[wrong]}, expected {expected[wrong]} "
+                          f"(the finished tasks' learning_curves {run.curves.shape})")
     added = part["added"].sum(axis=1)
     sizes = _initial_size(run, repository, int(added.sum())) + np.cumsum(added)
     return Traced(run, part["learning_curves"], part["horizons"], part["thresholds"],
@@ -117,9 +121,9 @@ def load_traced_runs(paths) -> list[Traced]:
 # --------------------------------------------------------------------------- the dip
 
 
-def gap_curve(t: Traced) -> np.ndarray:
-    """d_j = mean over tasks of r_{i,j} - g_i."""
-    return (t.r - t.g[:, None]).mean(axis=0)
+def gap_curve(t: Traced, tasks: int | None = None) -> np.ndarray:
+    """d_j = mean over tasks (the first ``tasks``; default all) of r_{i,j} - g_i."""
+    return (t.r[:tasks] - t.g[:tasks, None]).mean(axis=0)
 
 
 def dip(t: Traced) -> dict:
@@ -203,8 +207,7 @@ def plot(traced: list[Traced], base: Path, *, reps: int, seed: int) -> list[Path
     axes = fig.subplots(len(envs), 3, squeeze=False)
     panels = (("guide horizon h (mean over tasks)", "episode within task", lambda t, k: t.h[:k].mean(axis=0)),
               ("repository size", "task", lambda t, k: t.sizes[:k].astype(float)),
-              ("gap d_j = r - g (mean over tasks)", "episode within task",
-               lambda t, k: (t.r[:k] - t.g[:k, None]).mean(axis=0)))
+              ("gap d_j = r - g (mean over tasks)", "episode within task", gap_curve))
     for row, env in enumerate(envs):
         for k, ((_, label), group) in enumerate((g for g in grouped.items() if g[0][0] == env)):
             done = min(t.run.tasks_done for t in group)
