@@ -35,6 +35,8 @@ def test_the_saved_rows_regenerate_the_table(two_sets, tmp_path):
     assert sets.main([str(two_sets / "k1"), str(two_sets / "k2"), "--out", str(tmp_path / "q")]) == 0
     assert sets.main([str(tmp_path / "q.json"), "--out", str(tmp_path / "again")]) == 0
     assert (tmp_path / "again.md").read_text() == (tmp_path / "q.md").read_text()
+    for suffix in (".png", ".pdf"):  # the figure too, byte for byte (no creation date)
+        assert (tmp_path / f"again{suffix}").read_bytes() == (tmp_path / f"q{suffix}").read_bytes()
 
 
 def test_each_row_says_which_set_it_is(two_sets):

@@ -18,11 +18,14 @@ def with_suffix(base: Path, suffix: str) -> Path:
 
 
 def save_figure(fig, base: Path) -> list[Path]:
-    """Write a matplotlib figure as BASE.png (150 dpi) and BASE.pdf; returns their paths."""
+    """Write a matplotlib figure as BASE.png (150 dpi) and BASE.pdf, byte for byte the same
+    for the same figure; returns their paths."""
     written = []
     for suffix in FIGURE_FORMATS:
         buffer = BytesIO()
-        fig.savefig(buffer, format=suffix[1:], dpi=150)
+        # no creation date in the PDF: the same runs give the same bytes
+        metadata = {"CreationDate": None} if suffix == ".pdf" else {}
+        fig.savefig(buffer, format=suffix[1:], dpi=150, metadata=metadata)
         written.append(with_suffix(base, suffix))
         save_bytes(written[-1], buffer.getvalue())
     return written
