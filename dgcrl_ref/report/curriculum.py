@@ -234,9 +234,6 @@ def _run(argv: list[str]) -> int:
     args = p.parse_args(argv)
     traced = load_traced_runs(args.run_dirs)
     table = markdown(traced)
-    if args.out is None:
-        sys.stdout.write(table)
-        return 0
     numbers = {"dips": [dip(t) for t in traced],
                "worst_tasks": {f"{env} {label}": worst_tasks(g)
                                for (env, label), g in _groups(traced).items()}}

@@ -31,9 +31,12 @@ def save_figure(fig, base: Path) -> list[Path]:
     return written
 
 
-def write_bundle(base: Path, table: str, data, draw) -> None:
-    """BASE.md (the table), BASE.json (``data``) and the figure ``draw(base)`` writes; says
-    what it wrote on stderr."""
+def write_bundle(base: Path | None, table: str, data, draw) -> None:
+    """BASE.md (the table), BASE.json (``data``) and the figure ``draw(base)`` writes, saying
+    on stderr what it wrote; with no BASE (no ``--out``), the table alone on stdout."""
+    if base is None:
+        sys.stdout.write(table)
+        return
     save_bytes(with_suffix(base, ".md"), table.encode())
     save_json(with_suffix(base, ".json"), data)
     written = [with_suffix(base, ".md"), with_suffix(base, ".json")] + draw(base)

@@ -127,9 +127,6 @@ def _run(argv: list[str]) -> int:
     args = p.parse_args(argv)
     rows = set_rows(args.sets)
     table = markdown(rows)
-    if args.out is None:
-        sys.stdout.write(table)
-        return 0
     write_bundle(args.out, table, rows, lambda base: plot(rows, base))
     return 0
 
