@@ -29,7 +29,7 @@ import numpy as np
 from dgcrl_ref import checkpoint, commandline
 from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.report.files import ReportError, arrays_of, read
-from dgcrl_ref.report.output import save_figure, write_bundle
+from dgcrl_ref.report.output import bundle_parser, save_figure, write_bundle
 from dgcrl_ref.report.plots import iqm_band
 from dgcrl_ref.report.runs import Run, find_run_dirs, load_run
 from dgcrl_ref.report.unfinished import checkpoint_folder
@@ -224,14 +224,7 @@ def plot(traced: list[Traced], base: Path, *, reps: int, seed: int) -> list[Path
 
 
 def _run(argv: list[str]) -> int:
-    p = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
-    p.add_argument("run_dirs", nargs="+", type=Path, metavar="RUN_DIR",
-                   help="run directories or folders containing them")
-    p.add_argument("--out", type=Path, help="BASE: writes BASE.md, BASE.json, BASE.png, BASE.pdf")
-    p.add_argument("--reps", type=commandline.positive_int, default=2000,
-                   help="bootstrap replicates of the figure's bands (default 2000)")
-    p.add_argument("--seed", type=commandline.seed, default=0, help="bootstrap seed (default 0)")
-    args = p.parse_args(argv)
+    args = bundle_parser(PROG, __doc__.split("\n\n")[0]).parse_args(argv)
     traced = load_traced_runs(args.run_dirs)
     table = markdown(traced)
     numbers = {"dips": [dip(t) for t in traced],

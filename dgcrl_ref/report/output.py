@@ -1,11 +1,13 @@
 """Writing the report's outputs atomically: a figure as BASE.png and BASE.pdf, and the
-BASE.md / BASE.json / figure bundle of the sets and curriculum reports."""
+BASE.md / BASE.json / figure bundle of the sets, curriculum and figure reports (and the command
+line those last two share)."""
 from __future__ import annotations
 
 import sys
 from io import BytesIO
 from pathlib import Path
 
+from dgcrl_ref import commandline
 from dgcrl_ref.io import save_bytes, save_json
 
 FIGURE_FORMATS = (".png", ".pdf")
@@ -41,3 +43,16 @@ def write_bundle(base: Path | None, table: str, data, draw) -> None:
     save_json(with_suffix(base, ".json"), data)
     written = [with_suffix(base, ".md"), with_suffix(base, ".json")] + draw(base)
     print("wrote " + ", ".join(map(str, written)), file=sys.stderr)
+
+
+def bundle_parser(prog: str, description: str) -> commandline.ArgumentParser:
+    """The command line of a report on runs that writes a bundle: RUN_DIR ..., --out BASE, and
+    the bootstrap's --reps and --seed of the figure's bands."""
+    p = commandline.ArgumentParser(prog=prog, description=description)
+    p.add_argument("run_dirs", nargs="+", type=Path, metavar="RUN_DIR",
+                   help="run directories or folders containing them")
+    p.add_argument("--out", type=Path, help="BASE: writes BASE.md, BASE.json, BASE.png, BASE.pdf")
+    p.add_argument("--reps", type=commandline.positive_int, default=2000,
+                   help="bootstrap replicates of the figure's bands (default 2000)")
+    p.add_argument("--seed", type=commandline.seed, default=0, help="bootstrap seed (default 0)")
+    return p
