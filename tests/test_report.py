@@ -258,7 +258,7 @@ def test_undefined_ft_tasks_are_left_out_of_the_task_matrix(copies_root, tmp_pat
     code, text = run_report(tmp_path, copies_root, "--ft-ceiling", "own", "--unit", "task")
     assert 1 < len(largest) < 4  # the fixture's seeds differ in their largest-area task
     cell = markdown_tables(text)[0][("navigation-v1", "itr")][2].strip("*")
-    assert cell == f"0.0 [0.0, 0.0] ({len(largest)} of 4 tasks left out: FT_i undefined (0/0))"
+    assert cell == f"0.00 [0.00, 0.00] ({len(largest)} of 4 tasks left out: FT_i undefined (0/0))"
 
 
 # ----------------------------------------------------------------- probability of improvement
@@ -324,3 +324,14 @@ def test_python_api(runs_root):
     assert report.format_markdown(built).startswith("Unit: one value per (seed, task)")
     with pytest.raises(ValueError, match="unit must be one of run, task"):
         report.Settings(unit="seed")
+
+
+def test_a_column_keeps_3_significant_digits_of_its_largest_value_and_at_least_2_decimals():
+    from dgcrl_ref.report.cells import Cell
+    from dgcrl_ref.report.text import cell_text, decimals
+
+    assert decimals([Cell(-0.0123, (-0.02, -0.01))]) == 4
+    # the reference's AP (-327.7) in the same column must not round dgcrl's -0.85 to -0.8
+    column = [Cell(-0.85, (-1.13, -0.69)), Cell(-327.7)]
+    assert cell_text(column[0], decimals(column)) == "-0.85 [-1.13, -0.69]"
+    assert decimals([Cell(None, None, "n/a")]) == 2

@@ -15,13 +15,19 @@ NOT_PUBLISHED = "not published"
 PAPER_LABEL = "paper (Yang et al.)"
 
 
+#: The fewest decimals a column shows: the paper prints 2, and a column holding a large number
+#: (the reference's AP, -300) must not round the others' (-0.85) to one significant digit.
+MIN_DECIMALS = 2
+
+
 def decimals(cells: list[Cell]) -> int:
-    """Decimals showing 3 significant digits of the largest magnitude among ``cells`` (1 to 6)."""
+    """Decimals showing 3 significant digits of the largest magnitude among ``cells``
+    (MIN_DECIMALS to 6)."""
     values = [abs(v) for cell in cells for v in (cell.point, *(cell.bounds or ())) if v is not None]
     largest = max(values, default=0.0)
     if largest == 0.0:
-        return 1
-    return int(np.clip(2 - np.floor(np.log10(largest)), 1, 6))
+        return MIN_DECIMALS
+    return int(np.clip(2 - np.floor(np.log10(largest)), MIN_DECIMALS, 6))
 
 
 def cell_text(cell: Cell, digits: int) -> str:
