@@ -25,7 +25,7 @@ import numpy as np
 from dgcrl_ref import commandline, metrics, stats
 from dgcrl_ref.report.layouts import COLUMNS
 from dgcrl_ref.report.output import bundle_parser, save_figure, write_bundle
-from dgcrl_ref.report.plots import iqm_band
+from dgcrl_ref.report.plots import plot_panel
 from dgcrl_ref.report.runs import Run, groups, load_runs
 
 PROG = "python -m dgcrl_ref.report.figure"
@@ -56,8 +56,8 @@ def average_curves(group: list[Run]) -> tuple[np.ndarray, int]:
 
 
 def line_numbers(curves: np.ndarray) -> dict:
-    """IQM over seeds of the first, lowest, last and mean point of each seed's curve; the
-    episode (1-based) of the IQM curve's lowest point."""
+    """The first, lowest and last point of the IQM-over-seeds curve, the episode (1-based) of
+    the lowest, and the IQM over seeds of each seed's mean over the episodes."""
     iqm_curve = stats.iqm(curves, axis=0)
     means = curves.mean(axis=1, keepdims=True)
     return {"first": float(iqm_curve[0]), "lowest": float(iqm_curve.min()),
@@ -99,14 +99,11 @@ def plot(runs: list[Run], base: Path, *, reps: int, seed: int) -> list[Path]:
         mine = [(panel, lines) for (e, panel), lines in by_panel.items() if e == env]
         for col, (panel, lines) in enumerate(mine):
             ax = axes[row, col]
-            for k, (title, group) in enumerate(lines.items()):
-                curves, done = average_curves(group)
-                band = iqm_band(curves, reps, seed)
-                x = np.arange(1, curves.shape[1] + 1)
-                ax.plot(x, band.point, color=f"C{k % 10}", linewidth=1.2,
-                        label=f"{title} ({len(group)} seeds, {done} tasks)")
-                ax.fill_between(x, band.lower, band.upper, color=f"C{k % 10}", alpha=0.25,
-                                linewidth=0)
+            averaged = {title: average_curves(group) for title, group in lines.items()}
+            plot_panel(ax, {title: curves for title, (curves, _) in averaged.items()},
+                       {title: f"C{k % 10}" for k, title in enumerate(lines)}, reps, seed,
+                       {title: f"{title} ({len(lines[title])} seeds, {done} tasks)"
+                        for title, (_, done) in averaged.items()})
             ax.set(title=f"{env}: {panel}", xlabel="episode within task",
                    ylabel="avg. return over tasks (IQM over seeds)")
             ax.legend(fontsize="x-small")

@@ -32,8 +32,10 @@ def _binned(curves: np.ndarray, max_points: int) -> tuple[np.ndarray, np.ndarray
     return starts + (counts + 1) / 2, np.add.reduceat(curves, starts, axis=1) / counts
 
 
-def _plot_panel(ax, series: dict[str, np.ndarray], colors: dict[str, str], reps: int, seed: int,
+def plot_panel(ax, series: dict[str, np.ndarray], colors: dict[str, str], reps: int, seed: int,
                 names: dict[str, str]) -> None:
+    """One line per ``series`` entry (seeds, points): its IQM over seeds and the 95% bootstrap
+    band, in ``colors[label]``, labelled ``names.get(label, label)``."""
     for label, curves in series.items():
         x, binned = _binned(curves, MAX_PLOT_POINTS)
         band = iqm_band(binned, reps, seed)
@@ -74,8 +76,8 @@ def plot_returns(runs: list[Run], base: Path, *, reps: int = 2000, seed: int = 0
         mine = {g[0].label: g for (e, _, _), g in grouped.items() if e == env}
         top = {k: np.stack([metrics.average_return_curve(r.curves) for r in g]) for k, g in mine.items()}
         bottom = {k: _sequence(g) for k, g in mine.items()}
-        _plot_panel(axes[0, col], top, colors, reps, seed, {})
-        _plot_panel(axes[1, col], {k: curves for k, (curves, _) in bottom.items()}, colors, reps,
+        plot_panel(axes[0, col], top, colors, reps, seed, {})
+        plot_panel(axes[1, col], {k: curves for k, (curves, _) in bottom.items()}, colors, reps,
                     seed, {k: k + note for k, (_, note) in bottom.items()})
         axes[0, col].set(
             title=env, xlabel="episode within task", ylabel="avg. return over tasks (IQM over seeds)"
