@@ -8,6 +8,8 @@ import pytest
 from run_dirs import SEEDS, make_curves, write_run
 
 from dgcrl_ref import metrics, report, stats
+from dgcrl_ref.report.cells import Cell
+from dgcrl_ref.report.text import cell_text, decimals
 
 
 @pytest.fixture(scope="module")
@@ -327,9 +329,6 @@ def test_python_api(runs_root):
 
 
 def test_a_column_keeps_3_significant_digits_of_its_largest_value_and_at_least_2_decimals():
-    from dgcrl_ref.report.cells import Cell
-    from dgcrl_ref.report.text import cell_text, decimals
-
     assert decimals([Cell(-0.0123, (-0.02, -0.01))]) == 4
     # the reference's AP (-327.7) in the same column must not round dgcrl's -0.85 to -0.8
     column = [Cell(-0.85, (-1.13, -0.69)), Cell(-327.7)]

@@ -30,7 +30,7 @@ from dgcrl_ref import checkpoint, commandline
 from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.report.files import ReportError, arrays_of, read
 from dgcrl_ref.report.output import bundle_parser, save_figure, write_bundle
-from dgcrl_ref.report.plots import iqm_band
+from dgcrl_ref.report.plots import plot_panel
 from dgcrl_ref.report.runs import Run, find_run_dirs, load_run
 from dgcrl_ref.report.unfinished import checkpoint_folder
 from dgcrl_ref.repository import Repository
@@ -212,12 +212,9 @@ def plot(traced: list[Traced], base: Path, *, reps: int, seed: int) -> list[Path
         for k, ((_, label), group) in enumerate((g for g in grouped.items() if g[0][0] == env)):
             done = min(t.run.tasks_done for t in group)
             for ax, (ylabel, xlabel, series) in zip(axes[row], panels):
-                curves = np.stack([series(t, done) for t in group])
-                band = iqm_band(curves, reps, seed)
-                x = np.arange(1, curves.shape[1] + 1)
-                ax.plot(x, band.point, color=f"C{k % 10}", linewidth=1.2,
-                        label=f"{label} ({len(group)} seeds, {done} tasks)")
-                ax.fill_between(x, band.lower, band.upper, color=f"C{k % 10}", alpha=0.25, linewidth=0)
+                plot_panel(ax, {label: np.stack([series(t, done) for t in group])},
+                           {label: f"C{k % 10}"}, reps, seed,
+                           {label: f"{label} ({len(group)} seeds, {done} tasks)"})
                 ax.set(title=env, xlabel=xlabel, ylabel=ylabel)
         axes[row, 0].legend(fontsize="x-small")
     return save_figure(fig, base)

@@ -33,7 +33,7 @@ def _binned(curves: np.ndarray, max_points: int) -> tuple[np.ndarray, np.ndarray
 
 
 def plot_panel(ax, series: dict[str, np.ndarray], colors: dict[str, str], reps: int, seed: int,
-                names: dict[str, str]) -> None:
+               names: dict[str, str]) -> None:
     """One line per ``series`` entry (seeds, points): its IQM over seeds and the 95% bootstrap
     band, in ``colors[label]``, labelled ``names.get(label, label)``."""
     for label, curves in series.items():
@@ -78,7 +78,7 @@ def plot_returns(runs: list[Run], base: Path, *, reps: int = 2000, seed: int = 0
         bottom = {k: _sequence(g) for k, g in mine.items()}
         plot_panel(axes[0, col], top, colors, reps, seed, {})
         plot_panel(axes[1, col], {k: curves for k, (curves, _) in bottom.items()}, colors, reps,
-                    seed, {k: k + note for k, (_, note) in bottom.items()})
+                   seed, {k: k + note for k, (_, note) in bottom.items()})
         axes[0, col].set(
             title=env, xlabel="episode within task", ylabel="avg. return over tasks (IQM over seeds)"
         )
