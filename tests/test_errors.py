@@ -7,6 +7,7 @@ import pytest
 
 from dgcrl_ref import cli, crosscheck, errors, initial_demos
 from dgcrl_ref.bench import main as bench_main
+from dgcrl_ref.report import curriculum, figure, sets
 from dgcrl_ref.io import save_npz
 from dgcrl_ref.repository import Repository
 
@@ -226,3 +227,19 @@ def test_crosscheck_replay_of_a_foreign_file(capsys, tmp_path):
 ])
 def test_bench_bad_input(capsys, args, message):
     assert_refused(capsys, bench_main, *args, message=message)
+
+
+@pytest.mark.parametrize("main,args", [
+    (cli.main, []), (cli.main, ["sweep"]), (cli.main, ["report"]), (cli.main, ["build-demos"]),
+    (curriculum.main, []), (figure.main, []), (sets.main, []), (bench_main, []),
+    (crosscheck.main, []),
+])
+def test_every_command_has_a_help_page(capsys, main, args):
+    """--help prints usage and exits 0 (the sweep's help once crashed on a campaign's "20%")."""
+    try:
+        code = main([*args, "--help"])
+    except SystemExit as exit_info:
+        code = exit_info.code
+    printed = capsys.readouterr()
+    assert code == 0, printed.err
+    assert printed.out.startswith("usage:") and printed.err == ""

@@ -39,9 +39,10 @@ VARIANT_FLAGS = {"reset": "reset", "demos": "demos", "curriculum": "curriculum",
 
 def _parser() -> commandline.ArgumentParser:
     p = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
+    campaigns = "; ".join(f"{name}: {text}" for name, (text, _) in CAMPAIGNS.items())
+    # argparse %-formats help strings: the campaigns' "20%" must reach it as "20%%".
     p.add_argument("campaigns", nargs="*", metavar="CAMPAIGN",
-                   help="named experiments of the paper: " + "; ".join(
-                       f"{name}: {text}" for name, (text, _) in CAMPAIGNS.items()))
+                   help="named experiments of the paper: " + campaigns.replace("%", "%%"))
     p.add_argument("--envs", nargs="+", choices=list(PRESETS), help="environments (a campaign's own by default)")
     p.add_argument("--methods", nargs="+", choices=METHODS, help="methods (default dgcrl)")
     p.add_argument("--seeds", nargs="+", type=commandline.seed, help="seeds (default 6; a campaign: its own)")
