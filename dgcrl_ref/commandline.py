@@ -44,6 +44,13 @@ def seed(text: str) -> int:
     return value
 
 
+def add_seeds_filter(parser: argparse.ArgumentParser) -> None:
+    """``--seeds``, for the reports: only the runs of these seeds (e.g. a study's 3 seeds, so its
+    variants and the main runs they are compared with share their seeds)."""
+    parser.add_argument("--seeds", nargs="+", type=seed, default=[], metavar="SEED",
+                        help="only the runs of these seeds (default: every run found)")
+
+
 def positive_float(text: str) -> float:
     """A finite number > 0 (durations)."""
     try:

@@ -334,3 +334,25 @@ def test_a_column_keeps_3_significant_digits_of_its_largest_value_and_at_least_2
     column = [Cell(-0.85, (-1.13, -0.69)), Cell(-327.7)]
     assert cell_text(column[0], decimals(column)) == "-0.85 [-1.13, -0.69]"
     assert decimals([Cell(None, None, "n/a")]) == 2
+
+
+# ----------------------------------------------------------------- --seeds
+
+
+def test_seeds_option_keeps_only_those_runs(runs_root, tmp_path):
+    """--seeds 6 14: the IQM over those two runs, and the caption says so."""
+    code, text = run_report(tmp_path, runs_root / "navigation-v1", "--format", "csv", "--seeds", 6, 14)
+    assert code == 0
+    row = csv_rows(text)[("navigation-v1", "naive")]
+    naive = [r for r in by_method(load(runs_root, "navigation-v1"), "naive") if r.seed in (6, 14)]
+    assert row["seeds"] == "2"
+    assert float(row["ap"]) == iqm_interval(np.array([[metrics.average_performance(r.p_final)]
+                                                      for r in naive])).point
+    code, text = run_report(tmp_path, runs_root / "navigation-v1", "--seeds", 6, 14)
+    assert "Runs of seeds 6, 14 only (--seeds)." in text.splitlines()[0]
+
+
+def test_seeds_that_no_run_has_are_refused(runs_root, tmp_path, capsys):
+    code, _ = run_report(tmp_path, runs_root, "--seeds", 7)
+    err = capsys.readouterr().err
+    assert code == 2 and "--seeds 7: no run under" in err and "(its seeds: 6, 14, 20)" in err

@@ -69,6 +69,13 @@ def test_the_command_writes_the_table_figure_and_numbers_of_dgcrl_runs_only(runs
     assert (tmp_path / "c.json").is_file()
 
 
+def test_seeds_option_keeps_only_those_runs(runs, tmp_path):
+    assert curriculum.main([str(runs), "--seeds", "14", "--reps", "20", "--out", str(tmp_path / "c")]) == 0
+    rows = [line for line in (tmp_path / "c.md").read_text().splitlines()
+            if line.startswith("| navigation-v3 | dgcrl")]
+    assert [row.split(" | ")[2] for row in rows] == ["14"]
+
+
 def test_runs_without_a_curriculum_are_refused(runs, capsys):
     assert curriculum.main([str(runs / "naive")]) == 2
     assert "no dgcrl runs" in capsys.readouterr().err

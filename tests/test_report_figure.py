@@ -84,3 +84,9 @@ def test_the_command_writes_the_table_numbers_and_figure(root, tmp_path):
 def test_without_runs_the_command_says_so(tmp_path, capsys):
     assert figure.main([str(tmp_path)]) == 2
     assert "python -m dgcrl_ref.report.figure: error:" in capsys.readouterr().err
+
+
+def test_seeds_option_draws_only_those_runs(root, tmp_path):
+    assert figure.main([str(root), "--seeds", "6", "14", "--out", str(tmp_path / "f"), "--reps", "20"]) == 0
+    rows = json.loads((tmp_path / "f.json").read_text())
+    assert {r["seeds"] for r in rows if r["env"] == V1} == {2}

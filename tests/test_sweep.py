@@ -254,3 +254,6 @@ def test_the_report_of_a_partly_finished_sweep_lists_what_is_missing(local_sweep
     assert report.main([str(partial), "--reps", "20"]) == 0
     out = capsys.readouterr().out
     assert f"Sweep {partial}: 1 of 10 points have no run here yet: navigation-v3/naive/seed_14" in out
+    # --seeds: only the points of those seeds count
+    assert report.main([str(partial), "--reps", "20", "--seeds", "6"]) == 0
+    assert "have no run here yet" not in capsys.readouterr().out

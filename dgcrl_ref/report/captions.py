@@ -20,8 +20,16 @@ def _interval(report: Report, resampled: str) -> str:
             f"({s.reps} reps, seed {s.seed}; n/a from 1 seed)")
 
 
+def _seeds_text(settings: Settings) -> str:
+    return f" Runs of seeds {', '.join(map(str, settings.seeds))} only (--seeds)." if settings.seeds else ""
+
+
 def unit_line(report: Report) -> str:
-    """What one score is, what is aggregated and how the interval is drawn."""
+    """What one score is, what is aggregated and how the interval is drawn (and --seeds)."""
+    return _unit_text(report) + _seeds_text(report.settings)
+
+
+def _unit_text(report: Report) -> str:
     tasks = _counted(report.task_counts, "task")
     if report.settings.unit == "run":
         seeds = sorted({row.seeds for row in report.rows})

@@ -48,6 +48,7 @@ def _parser() -> commandline.ArgumentParser:
                    help=_choices_help(LAYOUTS, defaults.layout))
     p.add_argument("--paper", action="store_true",
                    help="show the paper's published values (Yang et al.) beside ours")
+    commandline.add_seeds_filter(p)
     return p
 
 
@@ -139,14 +140,14 @@ def _write(args, table: str, runs: list[Run], plots: bool) -> None:
 def _run(argv) -> int:
     args = _parser().parse_args(argv)
     settings = Settings(args.unit, args.reps, args.seed, args.ft_ceiling, args.forgetting,
-                        args.layout, args.paper)
+                        args.layout, args.paper, tuple(args.seeds))
     _check_output(args.out, "--out", folder=False)
     _check_output(args.plot_dir, "--plot-dir", folder=True)
     _check_memory(args.reps, 1)
-    runs = load_runs(args.run_dirs)
+    runs = load_runs(args.run_dirs, settings.seeds)
     plots = _plot_base(args) is not None and _has_matplotlib()
     _check_memory(args.reps, _largest_scores(runs, args.unit, plots))
-    report = build_report(runs, settings, tuple(missing_points(args.run_dirs)))
+    report = build_report(runs, settings, tuple(missing_points(args.run_dirs, settings.seeds)))
     _write(args, FORMATTERS[args.format](report), runs, plots)
     return 0
 

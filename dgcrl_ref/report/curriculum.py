@@ -31,7 +31,7 @@ from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.report.files import ReportError, arrays_of, read
 from dgcrl_ref.report.output import bundle_parser, save_figure, write_bundle
 from dgcrl_ref.report.plots import plot_panel
-from dgcrl_ref.report.runs import Run, find_run_dirs, load_run
+from dgcrl_ref.report.runs import Run, find_run_dirs, load_run, of_seeds
 from dgcrl_ref.report.unfinished import checkpoint_folder
 from dgcrl_ref.repository import Repository
 
@@ -109,9 +109,10 @@ def load_traced(run: Run) -> Traced:
                   got.get("p_final"))
 
 
-def load_traced_runs(paths) -> list[Traced]:
-    """Every dgcrl run at or below ``paths``; ReportError when there is none."""
-    runs = [load_run(p) for p in find_run_dirs(paths)]
+def load_traced_runs(paths, seeds: tuple[int, ...] = ()) -> list[Traced]:
+    """Every dgcrl run at or below ``paths`` (of ``seeds``, when given); ReportError when there
+    is none."""
+    runs = of_seeds([load_run(p) for p in find_run_dirs(paths)], seeds, paths)
     traced = [load_traced(run) for run in runs if run.method == GUIDED_METHOD]
     if not traced:
         raise ReportError(f"no {GUIDED_METHOD} runs under {', '.join(map(str, paths))}")
@@ -222,7 +223,7 @@ def plot(traced: list[Traced], base: Path, *, reps: int, seed: int) -> list[Path
 
 def _run(argv: list[str]) -> int:
     args = bundle_parser(PROG, __doc__.split("\n\n")[0]).parse_args(argv)
-    traced = load_traced_runs(args.run_dirs)
+    traced = load_traced_runs(args.run_dirs, tuple(args.seeds))
     table = markdown(traced)
     numbers = {"dips": [dip(t) for t in traced],
                "worst_tasks": {f"{env} {label}": worst_tasks(g)

@@ -114,7 +114,7 @@ def plot(runs: list[Run], base: Path, *, reps: int, seed: int) -> list[Path]:
 
 def _run(argv: list[str]) -> int:
     args = bundle_parser(PROG, __doc__.split("\n\n")[0]).parse_args(argv)
-    runs = load_runs(args.run_dirs)
+    runs = load_runs(args.run_dirs, tuple(args.seeds))
     rows = numbers(runs)
     write_bundle(args.out, markdown(rows), rows,
                  lambda base: plot(runs, base, reps=args.reps, seed=args.seed))

@@ -46,8 +46,8 @@ def write_bundle(base: Path | None, table: str, data, draw) -> None:
 
 
 def bundle_parser(prog: str, description: str) -> commandline.ArgumentParser:
-    """The command line of a report on runs that writes a bundle: RUN_DIR ..., --out BASE, and
-    the bootstrap's --reps and --seed of the figure's bands."""
+    """The command line of a report on runs that writes a bundle: RUN_DIR ..., --out BASE, the
+    bootstrap's --reps and --seed of the figure's bands, and --seeds (only these runs)."""
     p = commandline.ArgumentParser(prog=prog, description=description)
     p.add_argument("run_dirs", nargs="+", type=Path, metavar="RUN_DIR",
                    help="run directories or folders containing them")
@@ -55,4 +55,5 @@ def bundle_parser(prog: str, description: str) -> commandline.ArgumentParser:
     p.add_argument("--reps", type=commandline.positive_int, default=2000,
                    help="bootstrap replicates of the figure's bands (default 2000)")
     p.add_argument("--seed", type=commandline.seed, default=0, help="bootstrap seed (default 0)")
+    commandline.add_seeds_filter(p)
     return p

@@ -155,13 +155,27 @@ def _duplicate(run: Run, other: Path) -> ReportError:
                        f"{other}, {run.path}")
 
 
-def load_runs(paths) -> list[Run]:
-    """Load every run under ``paths``; two runs of one (env, method, variant, seed) are an error.
+def of_seeds(runs: list[Run], seeds: tuple[int, ...], paths) -> list[Run]:
+    """The runs of ``seeds`` (all runs when it is empty); ReportError when none is left."""
+    if not seeds:
+        return runs
+    kept = [run for run in runs if run.seed in seeds]
+    if not kept:
+        found = ", ".join(map(str, sorted({run.seed for run in runs})))
+        raise ReportError(f"--seeds {' '.join(map(str, seeds))}: no run under "
+                          f"{', '.join(map(str, paths))} has these seeds (its seeds: {found})")
+    return kept
+
+
+def load_runs(paths, seeds: tuple[int, ...] = ()) -> list[Run]:
+    """Load every run under ``paths`` (only those of ``seeds``, when given); two runs of one
+    (env, method, variant, seed) are an error.
 
     Context settings that every run of an env shares (:func:`variants.shared_context`) leave
     the runs' variants and go to their ``context``, so the env's plain runs are those of the
     comparison (e.g. all started from ``--demos paper-level``)."""
-    runs = _without_shared_context([load_run(path) for path in find_run_dirs(paths)])
+    runs = of_seeds([load_run(path) for path in find_run_dirs(paths)], seeds, paths)
+    runs = _without_shared_context(runs)
     seen: dict[tuple, Path] = {}
     for run in runs:
         if run.key in seen:

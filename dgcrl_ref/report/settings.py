@@ -50,6 +50,8 @@ class Settings:
     layout: str = "methods"
     #: Show the paper's published values beside ours (dgcrl_ref.report.paper).
     paper: bool = False
+    #: Only the runs of these seeds; empty: every run found.
+    seeds: tuple[int, ...] = ()
 
     def __post_init__(self) -> None:
         for name, choices in (("unit", UNITS), ("ft_ceiling", FT_CEILINGS),
@@ -60,5 +62,7 @@ class Settings:
             raise ValueError(f"reps must be a positive integer, got {self.reps!r}")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
             raise ValueError(f"seed must be a non-negative integer, got {self.seed!r}")
+        if any(isinstance(x, bool) or not isinstance(x, int) or x < 0 for x in self.seeds):
+            raise ValueError(f"seeds must be non-negative integers, got {self.seeds!r}")
         if not isinstance(self.paper, bool):
             raise ValueError(f"paper must be True or False, got {self.paper!r}")

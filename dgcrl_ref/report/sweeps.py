@@ -12,8 +12,9 @@ from dgcrl_ref.runner import holds_run, is_complete
 from dgcrl_ref.sweep.index import INDEX, SweepIndex
 
 
-def missing_points(paths) -> list[str]:
-    """One line per sweep under ``paths`` whose points are not all finished, naming them."""
+def missing_points(paths, seeds: tuple[int, ...] = ()) -> list[str]:
+    """One line per sweep under ``paths`` whose points (of ``seeds``, when given) are not all
+    finished, naming them."""
     lines = []
     for raw in paths:
         for folder, _, files in os.walk(raw):
@@ -23,11 +24,12 @@ def missing_points(paths) -> list[str]:
                 index = SweepIndex.load(Path(folder))
             except RunError as err:
                 raise ReportError(str(err)) from err
-            absent = [f"{p.id} ({index.status[p.id]})" for p in index.points
+            points = [p for p in index.points if not seeds or p.seed in seeds]
+            absent = [f"{p.id} ({index.status[p.id]})" for p in points
                       if not is_complete(index.run_dir(p)) and not holds_run(index.run_dir(p))]
-            absent += [f"{p.id} (failed)" for p in index.points
+            absent += [f"{p.id} (failed)" for p in points
                        if index.status[p.id] == "failed" and holds_run(index.run_dir(p))]
             if absent:
-                lines.append(f"Sweep {folder}: {len(absent)} of {len(index.points)} points have no "
+                lines.append(f"Sweep {folder}: {len(absent)} of {len(points)} points have no "
                              f"run here yet: {', '.join(absent)}.")
     return lines
