@@ -2,12 +2,15 @@
 
 Copies the sweep's index (sweep.json) and, for every run directory holding a summary.json (a
 finished run), its config.json, summary.json, results.npz and tasks.npz, and the grown
-repository of dgcrl runs (etr executes it). Never checkpoints, replay buffers or logs.
-Prints the size of DEST.
+repository of dgcrl runs (etr executes it). Never checkpoints, replay buffers or logs. In the
+copied index a point is done if its run was copied and pending otherwise (a point still running
+in the sweep is not running in results/). Prints the size of DEST.
 """
 import shutil
 import sys
 from pathlib import Path
+
+from dgcrl_ref.sweep.index import SweepIndex
 
 RUN_FILES = ("config.json", "summary.json", "results.npz", "tasks.npz")
 
@@ -26,6 +29,9 @@ def harvest(sweep: Path, dest: Path) -> None:
                 shutil.copy2(run / name, out / name)
         if (run / "repository").is_dir() and run.parent.name == "dgcrl":
             shutil.copytree(run / "repository", out / "repository", dirs_exist_ok=True)
+    index = SweepIndex.load(dest)
+    index.refresh_from_runs(retry_failed=False)
+    index.save()
 
 
 if __name__ == "__main__":
