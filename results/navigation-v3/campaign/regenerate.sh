@@ -10,6 +10,6 @@ python -m dgcrl_ref.report.curriculum $C --out $C/curriculum
 # The studies ran on seeds 6, 14 and 20: their tables compare them with the main runs of those seeds.
 if [ -d $C/nav3-studies ]; then
     for layout in ablation-reset sensitivity curriculum; do
-        python -m dgcrl_ref report $C --paper --layout $layout --seeds 6 14 20 > $C/$layout.md
+        python -m dgcrl_ref report $C --paper --layout $layout --seeds 6 14 20 > $C/table_$layout.md
     done
 fi
