@@ -7,8 +7,8 @@ import pytest
 
 from dgcrl_ref import cli, crosscheck, errors, initial_demos
 from dgcrl_ref.bench import main as bench_main
-from dgcrl_ref.report import curriculum, figure, sets
 from dgcrl_ref.io import save_npz
+from dgcrl_ref.report import curriculum, figure, sets
 from dgcrl_ref.repository import Repository
 
 FORBIDDEN = ("Traceback", "allow_pickle", "_positive_int", "invalid int value", "invalid seed value")
