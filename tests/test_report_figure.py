@@ -8,6 +8,7 @@ from run_dirs import EPISODES, SEEDS, write_run, write_unfinished
 
 from dgcrl_ref import stats
 from dgcrl_ref.report import figure
+from dgcrl_ref.report.plots import line_name
 from dgcrl_ref.report.runs import load_runs
 
 V1, V3 = "navigation-v1", "navigation-v3"
@@ -90,3 +91,8 @@ def test_seeds_option_draws_only_those_runs(root, tmp_path):
     assert figure.main([str(root), "--seeds", "6", "14", "--out", str(tmp_path / "f"), "--reps", "20"]) == 0
     rows = json.loads((tmp_path / "f.json").read_text())
     assert {r["seeds"] for r in rows if r["env"] == V1} == {2}
+
+
+def test_legend_entries_count_seeds_and_tasks_in_the_singular_and_plural():
+    assert line_name("reset=actor", 1, 1) == "reset=actor (1 seed, 1 task)"
+    assert line_name("dgcrl", 5, 50) == "dgcrl (5 seeds, 50 tasks)"

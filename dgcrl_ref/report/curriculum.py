@@ -30,7 +30,7 @@ from dgcrl_ref import checkpoint, commandline
 from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.report.files import ReportError, arrays_of, read
 from dgcrl_ref.report.output import bundle_parser, save_figure, write_bundle
-from dgcrl_ref.report.plots import plot_panel
+from dgcrl_ref.report.plots import line_name, plot_panel
 from dgcrl_ref.report.runs import Run, find_run_dirs, load_run, of_seeds
 from dgcrl_ref.report.unfinished import checkpoint_folder
 from dgcrl_ref.repository import Repository
@@ -215,7 +215,7 @@ def plot(traced: list[Traced], base: Path, *, reps: int, seed: int) -> list[Path
             for ax, (ylabel, xlabel, series) in zip(axes[row], panels):
                 plot_panel(ax, {label: np.stack([series(t, done) for t in group])},
                            {label: f"C{k % 10}"}, reps, seed,
-                           {label: f"{label} ({len(group)} seeds, {done} tasks)"})
+                           {label: line_name(label, len(group), done)})
                 ax.set(title=env, xlabel=xlabel, ylabel=ylabel)
         axes[row, 0].legend(fontsize="x-small")
     return save_figure(fig, base)

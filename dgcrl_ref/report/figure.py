@@ -25,7 +25,7 @@ import numpy as np
 from dgcrl_ref import commandline, metrics, stats
 from dgcrl_ref.report.layouts import COLUMNS
 from dgcrl_ref.report.output import bundle_parser, save_figure, write_bundle
-from dgcrl_ref.report.plots import plot_panel
+from dgcrl_ref.report.plots import line_name, plot_panel
 from dgcrl_ref.report.runs import Run, groups, load_runs
 
 PROG = "python -m dgcrl_ref.report.figure"
@@ -102,7 +102,7 @@ def plot(runs: list[Run], base: Path, *, reps: int, seed: int) -> list[Path]:
             averaged = {title: average_curves(group) for title, group in lines.items()}
             plot_panel(ax, {title: curves for title, (curves, _) in averaged.items()},
                        {title: f"C{k % 10}" for k, title in enumerate(lines)}, reps, seed,
-                       {title: f"{title} ({len(lines[title])} seeds, {done} tasks)"
+                       {title: line_name(title, len(lines[title]), done)
                         for title, (_, done) in averaged.items()})
             ax.set(title=f"{env}: {panel}", xlabel="episode within task",
                    ylabel="avg. return over tasks (IQM over seeds)")

@@ -32,6 +32,13 @@ def _binned(curves: np.ndarray, max_points: int) -> tuple[np.ndarray, np.ndarray
     return starts + (counts + 1) / 2, np.add.reduceat(curves, starts, axis=1) / counts
 
 
+def line_name(label: str, seeds: int, tasks: int) -> str:
+    """A legend entry: the line's label, how many seeds it averages and over how many tasks."""
+    def counted(n: int, word: str) -> str:
+        return f"{n} {word}{'' if n == 1 else 's'}"
+    return f"{label} ({counted(seeds, 'seed')}, {counted(tasks, 'task')})"
+
+
 def plot_panel(ax, series: dict[str, np.ndarray], colors: dict[str, str], reps: int, seed: int,
                names: dict[str, str]) -> None:
     """One line per ``series`` entry (seeds, points): its IQM over seeds and the 95% bootstrap
