@@ -6,12 +6,7 @@ from dgcrl_ref.report.cells import Row
 from dgcrl_ref.report.improvement import CANDIDATE
 from dgcrl_ref.report.rows import Report
 from dgcrl_ref.report.settings import CONFIDENCE, FORGETTING_READINGS, FT_CEILINGS, Settings
-from dgcrl_ref.report.text import PAPER_LABEL
-
-
-def _counted(counts, word: str) -> str:
-    values = sorted(set(counts))
-    return f"{' or '.join(map(str, values))} {word}{'' if values == [1] else 's'}"
+from dgcrl_ref.report.text import PAPER_LABEL, counted
 
 
 def _interval(report: Report, resampled: str) -> str:
@@ -30,10 +25,10 @@ def unit_line(report: Report) -> str:
 
 
 def _unit_text(report: Report) -> str:
-    tasks = _counted(report.task_counts, "task")
+    tasks = counted(report.task_counts, "task")
     if report.settings.unit == "run":
         seeds = sorted({row.seeds for row in report.rows})
-        over = _counted(seeds, "seed") if len(seeds) == 1 else "the seeds of each row (column Seeds)"
+        over = counted(seeds, "seed") if len(seeds) == 1 else "the seeds of each row (column Seeds)"
         return (f"Unit: one value per run (mean over its {tasks}); IQM over {over}; "
                 f"{_interval(report, 'seeds resampled')}.")
     return (f"Unit: one value per (seed, task), {tasks} per run; IQM over the pooled seeds x tasks "

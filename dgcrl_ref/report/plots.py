@@ -9,6 +9,7 @@ import numpy as np
 from dgcrl_ref import metrics, stats
 from dgcrl_ref.report.output import save_figure
 from dgcrl_ref.report.runs import REFERENCE, Run, groups
+from dgcrl_ref.report.text import counted
 from dgcrl_ref.report.unfinished import task_span
 
 #: Longer curves are averaged over bins of consecutive episodes before the bootstrap (plots only).
@@ -34,9 +35,7 @@ def _binned(curves: np.ndarray, max_points: int) -> tuple[np.ndarray, np.ndarray
 
 def line_name(label: str, seeds: int, tasks: int) -> str:
     """A legend entry: the line's label, how many seeds it averages and over how many tasks."""
-    def counted(n: int, word: str) -> str:
-        return f"{n} {word}{'' if n == 1 else 's'}"
-    return f"{label} ({counted(seeds, 'seed')}, {counted(tasks, 'task')})"
+    return f"{label} ({counted([seeds], 'seed')}, {counted([tasks], 'task')})"
 
 
 def plot_panel(ax, series: dict[str, np.ndarray], colors: dict[str, str], reps: int, seed: int,

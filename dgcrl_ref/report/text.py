@@ -15,6 +15,12 @@ NOT_PUBLISHED = "not published"
 PAPER_LABEL = "paper (Yang et al.)"
 
 
+def counted(counts, word: str) -> str:
+    """``word`` counted by each of ``counts``: "1 seed", "5 seeds", "1 or 5 seeds"."""
+    values = sorted(set(counts))
+    return f"{' or '.join(map(str, values))} {word}{'' if values == [1] else 's'}"
+
+
 #: The fewest decimals a column shows: the paper prints 2, and a column holding a large number
 #: (the reference's AP, -300) must not round the others' (-0.85) to one significant digit.
 MIN_DECIMALS = 2
