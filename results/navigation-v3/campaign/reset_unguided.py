@@ -17,6 +17,7 @@ import numpy as np
 SEEDS = (6, 14, 20)
 WINDOW = 10
 FAILED_BELOW = -100.0
+"""About 20 times the guides' mean return (-4 to -6 on these runs, campaign/curriculum.md)."""
 
 
 def run_dir(campaign: Path, reset: str, seed: int) -> Path:
@@ -29,8 +30,8 @@ def failures_after_guide(curves: np.ndarray, horizons: np.ndarray) -> np.ndarray
     """(tasks, WINDOW) booleans: episode k after the first h = 0 failed, for tasks that have one."""
     rows = []
     for r, h in zip(curves, horizons):
-        if (h == 0).any() and np.argmax(h == 0) + WINDOW <= len(h):
-            first = np.argmax(h == 0)
+        first = np.argmax(h == 0)  # 0 also when h never reaches 0: checked next
+        if h[first] == 0 and first + WINDOW <= len(h):
             rows.append(r[first:first + WINDOW] < FAILED_BELOW)
     return np.array(rows).reshape(-1, WINDOW)
 
