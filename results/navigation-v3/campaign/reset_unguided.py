@@ -17,7 +17,7 @@ import numpy as np
 SEEDS = (6, 14, 20)
 WINDOW = 10
 FAILED_BELOW = -100.0
-"""About 20 times the guides' mean return (-4 to -6 on these runs, campaign/curriculum.md)."""
+"""About 20 times the guides' mean return (-4.7 to -5.7 on these runs, campaign/curriculum.md)."""
 
 
 def run_dir(campaign: Path, reset: str, seed: int) -> Path:
