@@ -1,9 +1,10 @@
 """What drives DGCRL's learning-curve dip in the navigation-v3 campaign, from the per-episode trace.
 
-    python results/navigation-v3/campaign/dip_mechanism.py [SWEEP_DIR]
+    python results/navigation-v3/campaign/dip_mechanism.py [SWEEP_DIR] [--point P] [--seeds S ...]
 
-SWEEP_DIR (default: this folder's nav3-main) holds dgcrl runs of seeds 6, 14, 20, 202, 405.
-Prints, pooled over the seeds' 50 tasks:
+SWEEP_DIR (default: this folder's nav3-main) holds the runs of sweep point P (default dgcrl;
+`dgcrl+curriculum=paper` in nav3-studies for the paper's reading of Algorithm 1) for the given
+seeds (default 6, 14, 20, 202, 405). Prints, pooled over the seeds' 50 tasks:
 
 1. the gap r - g (learning-curve point minus the guide's own return) by guide horizon h and
    episode window, with the share of all episodes in each cell: is the gap a matter of h, of
@@ -13,7 +14,7 @@ Prints, pooled over the seeds' 50 tasks:
    beta_t > 1 and r_thr < 0);
 3. the episode at which h first reaches 0 (median and quartiles over tasks and seeds).
 """
-import sys
+import argparse
 from pathlib import Path
 
 import numpy as np
@@ -23,18 +24,18 @@ H_BINS = ((0, 0), (1, 5), (6, 10), (11, 20), (21, 40), (41, 100))
 WINDOWS = ((1, 10), (11, 17), (18, 30), (31, 60), (61, 100))
 
 
-def load(sweep: Path) -> dict[str, np.ndarray]:
+def load(sweep: Path, point: str, seeds: list[int]) -> dict[str, np.ndarray]:
     """(seeds, N, E) arrays of the trace, and g as (seeds, N, 1)."""
-    runs = [np.load(sweep / "navigation-v3" / "dgcrl" / f"seed_{s}" / "results.npz",
-                    allow_pickle=False) for s in SEEDS]
+    runs = [np.load(sweep / "navigation-v3" / point / f"seed_{s}" / "results.npz",
+                    allow_pickle=False) for s in seeds]
     out = {k: np.stack([r[k] for r in runs])
            for k in ("learning_curves", "horizons", "rolled_back", "thresholds")}
     out["g"] = np.stack([r["initial_thresholds"] for r in runs])[:, :, None]
     return out
 
 
-def main(sweep: Path) -> None:
-    t = load(sweep)
+def main(sweep: Path, point: str, seeds: list[int]) -> None:
+    t = load(sweep, point, seeds)
     r, h, rolled, r_thr = t["learning_curves"], t["horizons"], t["rolled_back"].astype(bool), t["thresholds"]
     gap = r - t["g"]
     episode = np.broadcast_to(np.arange(1, r.shape[2] + 1), r.shape)
@@ -63,4 +64,9 @@ def main(sweep: Path) -> None:
 
 
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else Path(__file__).parent / "nav3-main")
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("sweep", nargs="?", type=Path, default=Path(__file__).parent / "nav3-main")
+    parser.add_argument("--point", default="dgcrl", help="the sweep point's folder name")
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(SEEDS))
+    args = parser.parse_args()
+    main(args.sweep, args.point, args.seeds)
