@@ -12,7 +12,10 @@ seeds (default 6, 14, 20, 202, 405). Prints, pooled over the seeds' 50 tasks:
 2. per episode window, how often the rollback test passed (h <- h - Delta_h) on episodes with
    h > 0, and the share of those that followed a return below r_thr (allowed only because
    beta_t > 1 and r_thr < 0);
-3. the episode at which h first reaches 0 (median and quartiles over tasks and seeds).
+3. the episode at which h first reaches 0 (median and quartiles over tasks and seeds);
+4. the guided episodes (h > 0) split by whether h reaches the guide's length L: with h >= L the
+   guide's actions run out and the policy in training finishes the episode (under `--curriculum
+   paper` h starts at H, above most guides' L), with h < L the policy steers the end only.
 """
 import argparse
 from pathlib import Path
@@ -29,7 +32,7 @@ def load(sweep: Path, point: str, seeds: list[int]) -> dict[str, np.ndarray]:
     runs = [np.load(sweep / "navigation-v3" / point / f"seed_{s}" / "results.npz",
                     allow_pickle=False) for s in seeds]
     out = {k: np.stack([r[k] for r in runs])
-           for k in ("learning_curves", "horizons", "rolled_back", "thresholds")}
+           for k in ("learning_curves", "horizons", "rolled_back", "thresholds", "guide_length")}
     out["g"] = np.stack([r["initial_thresholds"] for r in runs])[:, :, None]
     return out
 
@@ -61,6 +64,12 @@ def main(sweep: Path, point: str, seeds: list[int]) -> None:
           f"{np.nanpercentile(first_zero, 25):.0f}-{np.nanpercentile(first_zero, 75):.0f}); "
           f"never on {np.isnan(first_zero).mean():.0%} of the tasks; h at episode 1: mean "
           f"{h[:, :, 0].mean():.1f}")
+    print("4. guided episodes (h > 0), by h against the guide's length L")
+    for name, m in (("h >= L", (h > 0) & (h >= t["guide_length"])),
+                    ("h < L ", (h > 0) & (h < t["guide_length"]))):
+        if m.any():
+            print(f"   {name}: {m.sum() / (h > 0).sum():.0%} of them; mean gap {gap[m].mean():.1f}, "
+                  f"{(gap[m] < -50).mean():.0%} more than 50 below the guide")
 
 
 if __name__ == "__main__":
