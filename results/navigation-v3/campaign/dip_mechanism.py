@@ -25,6 +25,9 @@ import numpy as np
 SEEDS = (6, 14, 20, 202, 405)
 H_BINS = ((0, 0), (1, 5), (6, 10), (11, 20), (21, 40), (41, 100))
 WINDOWS = ((1, 10), (11, 17), (18, 30), (31, 60), (61, 100))
+FAR_BELOW = 50.0
+"""A gap to the guide counted as a bad episode: about 10 times the guides' mean return (-3.8 to
+-5.5 on these runs, campaign/curriculum.md)."""
 
 
 def load(sweep: Path, point: str, seeds: list[int]) -> dict[str, np.ndarray]:
@@ -69,7 +72,7 @@ def main(sweep: Path, point: str, seeds: list[int]) -> None:
                     ("h < L ", (h > 0) & (h < t["guide_length"]))):
         if m.any():
             print(f"   {name}: {m.sum() / (h > 0).sum():.0%} of them; mean gap {gap[m].mean():.1f}, "
-                  f"{(gap[m] < -50).mean():.0%} more than 50 below the guide")
+                  f"{(gap[m] < -FAR_BELOW).mean():.0%} more than {FAR_BELOW:g} below the guide")
 
 
 if __name__ == "__main__":
