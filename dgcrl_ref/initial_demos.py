@@ -28,7 +28,7 @@ from dgcrl_ref.io import unwritable_reason
 from dgcrl_ref.learner import action_bound, check_device, make_learner
 from dgcrl_ref.presets import DEFAULT_TASK_SEED, EVALUATION_TASK_SEED, PRESETS, get_preset
 from dgcrl_ref.progress import Progress
-from dgcrl_ref.provenance import versions
+from dgcrl_ref.provenance import blas, versions
 from dgcrl_ref.replay import ReplayBuffer
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import run_episode, zero_policy
@@ -72,7 +72,7 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
     repository.provenance = {"builder": "dgcrl_ref.initial_demos.build_initial_repository",
                              "env": env_name, "episodes": episodes, "tasks": K, "seed": seed,
                              "default_task_seed": DEFAULT_TASK_SEED, "backend": backend,
-                             "versions": versions()}
+                             "versions": versions(), "blas": blas()}
     progress = progress or Progress(K * episodes, enabled=False)
     for k, task in enumerate(preset.sample_tasks(K, DEFAULT_TASK_SEED)):
         env.unwrapped.set_task(task)

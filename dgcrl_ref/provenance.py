@@ -39,9 +39,39 @@ def _public(text: str | None) -> str | None:
 
 
 def machine_info() -> dict:
-    """Where a run ran: CPU model and count, platform, Python and NumPy versions."""
+    """Where a run ran: CPU model and count, platform, Python and NumPy versions, and the BLAS
+    kernel (:func:`blas`)."""
     return {"cpu": _cpu_model(), "cpus": os.cpu_count(), "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": versions()["numpy"]}
+            "python": platform.python_version(), "numpy": versions()["numpy"], "blas": blas()}
+
+
+def blas() -> dict[str, str | None]:
+    """The BLAS library NumPy calls, its version and the kernel it runs, as threadpoolctl reports.
+
+    Same library versions are not enough for the same bits: OpenBLAS picks a kernel for the CPU
+    at load time (SkylakeX on AVX-512 CPUs, Haswell on AVX2 ones, or the one named by
+    ``OPENBLAS_CORETYPE``), and kernels sum matrix products in different orders, so a product
+    can differ in its last bits from one kernel to another (SPEC.md section 3, "Bit for bit").
+    """
+    import numpy  # noqa: F401  (loads the BLAS library, so that threadpoolctl sees it)
+    from threadpoolctl import threadpool_info
+
+    for lib in threadpool_info():
+        if lib.get("user_api") == "blas":
+            return {"library": lib.get("internal_api"), "version": lib.get("version"),
+                    "kernel": lib.get("architecture")}
+    return {"library": None, "version": None, "kernel": None}
+
+
+def differing_blas(recorded: dict | None) -> tuple | None:
+    """``(recorded kernel, kernel here)`` when a result records another BLAS library or kernel
+    than this process runs (or records none: made before kernels were recorded), else None."""
+    here = blas()
+    if recorded is None:
+        return (None, here["kernel"])
+    if (recorded.get("library"), recorded.get("kernel")) != (here["library"], here["kernel"]):
+        return (recorded.get("kernel"), here["kernel"])
+    return None
 
 
 def _cpu_model() -> str:
