@@ -33,6 +33,11 @@ followed by the estimated wall time of one paper-scale run at each thread count:
     time = U / (numpy upd/s) + 2 U (act + env step)
 
 (each episode is rolled out twice, once for training and once for evaluation).
+
+Before measuring, the 1-minute load average is read; when other processes keep more cores busy
+than the largest thread count leaves free, a warning on stderr says the timings are suspect
+(the benchmark's threads would take turns with them), and the output's last line records it.
+Shapes whose networks or operands cannot fit in memory are refused first (exit code 2).
 """
 from __future__ import annotations
 
@@ -46,6 +51,7 @@ import time
 import numpy as np
 
 from dgcrl_ref import commandline
+from dgcrl_ref.errors import UsageError
 from dgcrl_ref.presets import get_preset
 
 PRESETS = {
@@ -336,10 +342,51 @@ def _split_table(results: list[dict]) -> list[str]:
     return lines
 
 
-def _parser() -> commandline.ArgumentParser:
-    parser = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n")[0])
-    parser.add_argument("what", choices=["td3", "sweep", "td3-worker"],
-                        help="td3: the TD3 update; sweep: parallel sweep throughput (dgcrl_ref.sweep.bench)")
+def worker_memory(args) -> int:
+    """Bytes the largest part's worker holds (the parts run one at a time, each in its own
+    process): the learner and its minibatches, or the matmul operands. Checked before any
+    worker starts, so that shapes too large are one line, not a worker's MemoryError."""
+    from dgcrl_ref.learner import TD3Config
+    from dgcrl_ref.td3 import network_memory
+
+    config = TD3Config(hidden=tuple(args.hidden), layer_norm=args.layer_norm, dtype=args.dtype)
+    batches = 2 * config.policy_delay * args.batch * (2 * args.obs + args.act + 2) * 8
+    learner = network_memory(args.obs, args.act, config, args.batch) + batches
+    gemms = set(td3_gemms(args.obs, args.act, tuple(args.hidden), args.batch, config.policy_delay))
+    operands = sum(rows * inner + inner * cols + rows * cols for _, rows, cols, inner in gemms)
+    return max(learner, operands * np.dtype(args.dtype).itemsize)
+
+
+def machine_load() -> float | None:
+    """The 1-minute load average: processes running or waiting for a core (None where the
+    system keeps none)."""
+    try:
+        return os.getloadavg()[0]
+    except (OSError, AttributeError):
+        return None
+
+
+def load_warning(load: float | None, cores: int, threads: int) -> str | None:
+    """A warning when other processes already keep more than the cores the benchmark leaves
+    free busy: they would take turns with its threads, and its timings would measure the load."""
+    if load is None or load <= cores - threads:
+        return None
+    return (f"{PROG}: warning: the 1-minute load is {load:.2f} on {cores} cores, more than the "
+            f"{max(cores - threads, 0)} that {threads} thread(s) leave free; the timings are suspect")
+
+
+def _check_machine(threads: int) -> str:
+    """Warn on stderr when the machine is busy; the load line the output records."""
+    load, cores = machine_load(), os.cpu_count() or 1
+    warning = load_warning(load, cores, threads)
+    if warning:
+        print(warning, file=sys.stderr)
+    return (f"load before measuring: {load:.2f} (1-minute average) on {cores} cores"
+            if load is not None else "load before measuring: unknown")
+
+
+def _shape_options(parser: argparse.ArgumentParser) -> None:
+    """The options of the TD3 benchmark that its workers take too."""
     parser.add_argument("--preset", choices=sorted(PRESETS), default="navigation")
     parser.add_argument("--threads", type=commandline.positive_int, nargs="+", default=[1, 2])
     parser.add_argument("--seconds", type=commandline.positive_float, default=10.0,
@@ -350,11 +397,22 @@ def _parser() -> commandline.ArgumentParser:
     parser.add_argument("--act", type=commandline.positive_int, help="default: the preset's")
     parser.add_argument("--dtype", choices=["float32", "float64"], default="float32")
     parser.add_argument("--no-layer-norm", dest="layer_norm", action="store_false")
-    parser.add_argument("--repeats", type=commandline.positive_int, default=3,
-                        help="alternating runs of each part")
-    parser.add_argument("--points", type=commandline.positive_int, default=4,
-                        help="sweep: points of the throughput grid (default 4)")
-    parser.add_argument("--part", choices=["numpy", "torch", "matmul", "optimizer", "rollout"], help=argparse.SUPPRESS)
+
+
+def _parser() -> commandline.ArgumentParser:
+    parser = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n")[0])
+    sub = parser.add_subparsers(dest="what", required=True, parser_class=commandline.ArgumentParser)
+    td3 = sub.add_parser("td3", help="the TD3 update (this module's docstring)")
+    _shape_options(td3)
+    td3.add_argument("--repeats", type=commandline.positive_int, default=3,
+                     help="alternating runs of each part")
+    sweep = sub.add_parser("sweep", help="parallel sweep throughput (dgcrl_ref.sweep.bench)")
+    sweep.add_argument("--points", type=commandline.positive_int, default=4,
+                       help="points of the throughput grid (default 4)")
+    worker = sub.add_parser("td3-worker", help="internal: one part of td3, in this process")
+    _shape_options(worker)
+    worker.add_argument("--part", choices=["numpy", "torch", "matmul", "optimizer", "rollout"],
+                        required=True)
     return parser
 
 
@@ -368,7 +426,10 @@ def _main(argv: list[str] | None) -> int:
     if args.what == "sweep":
         from dgcrl_ref.sweep import bench
 
-        return bench.main(points=args.points)
+        load = _check_machine(os.cpu_count() or 1)  # its fastest leg runs --jobs <cores>
+        code = bench.main(points=args.points)
+        print(load)
+        return code
     for key, value in PRESETS[args.preset].items():
         if getattr(args, key) is None:
             setattr(args, key, value)
@@ -377,7 +438,12 @@ def _main(argv: list[str] | None) -> int:
         result = _worker(args)
         print(*(result if isinstance(result, tuple) else (result,)))
         return 0
+    too_large = commandline.too_large({"worker": worker_memory(args)})
+    if too_large:
+        raise UsageError(f"one benchmark worker {too_large}; lower --hidden or --batch")
+    load = _check_machine(max(args.threads))
     print(_table(args, [_measure(args, t) for t in args.threads]))
+    print(load)
     return 0
 
 

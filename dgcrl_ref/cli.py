@@ -1,8 +1,9 @@
 """Command line: ``python -m dgcrl_ref ENV [options]``, ``... report``, ``... sweep``,
-``... build-demos``.
+``... build-demos``, ``... rerun``.
 
 Exit codes (:mod:`dgcrl_ref.errors`): 0 done; 2 bad input, with one message, before any work
-starts; 130 Ctrl-C, with the command that resumes the run; 1 a bug, with its traceback.
+starts; 3 (``sweep`` only) some points failed; 130 Ctrl-C, with the command that resumes the run;
+1 a bug, with its traceback.
 """
 from __future__ import annotations
 
@@ -17,7 +18,7 @@ from dgcrl_ref.config import DEFAULTS, METHODS, RunConfig, RunError, resolve_con
 from dgcrl_ref.curriculum import CURRICULA, RESETS
 from dgcrl_ref.learner import DTYPES, available_backends
 from dgcrl_ref.schedule import BETA_SCHEDULES, NOISE_SCHEDULES
-from dgcrl_ref.episode_log import check_tensorboard
+from dgcrl_ref.episode_log import check_tensorboard, episodes_logged
 from dgcrl_ref.initial_demos import SHIPPED_SETS
 from dgcrl_ref.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
 from dgcrl_ref.presets import PRESETS
@@ -33,7 +34,8 @@ def run_parser() -> ArgumentParser:
         description="Run the paper's continual-learning protocol on one environment "
                     "(50 tasks, table A.1 hyperparameters). Other commands: "
                     "'report RUN_DIR...' (tables and plots), 'sweep ...' (many runs in parallel), "
-                    "'build-demos ENV' (initial demonstrations).")
+                    "'build-demos ENV' (initial demonstrations), "
+                    "'rerun RUN_DIR --out DIR' (run again what a run directory records).")
     p.add_argument("env", choices=list(PRESETS), help="environment of the task sequence")
     p.add_argument("--method", default="dgcrl", choices=METHODS,
                    help="dgcrl (default); naive: one TD3 through all tasks; reference: TD3 from "
@@ -46,10 +48,12 @@ def run_parser() -> ArgumentParser:
     p.add_argument("--reset", choices=RESETS,
                    help=f"dgcrl's learner reset at each task (default {DEFAULTS['reset']})")
     p.add_argument("--demos", type=fraction_or_path,
-                   help="initial repository: a shipped set by name (default, paper-level), a "
-                        "directory (a repository or a run directory holding repository/), or a "
-                        "fraction in (0,1] of the default set; for etr: the DGCRL run directory "
-                        "whose grown repository to execute")
+                   help="initial repository (default: the set named 'default' shipped with "
+                        "the package): a shipped set by name "
+                        f"({', '.join(repr(name) for name in SHIPPED_SETS)}), a directory (a "
+                        "repository or a run directory holding repository/), or a fraction in "
+                        "(0,1] of the 'default' set; for etr: the DGCRL run directory whose grown "
+                        "repository to execute")
     p.add_argument("--beta", dest="beta_schedule", choices=BETA_SCHEDULES,
                    help="rollback threshold schedule: paper (1.3/0.7 to 1 at 75%%) or fixed (1.2, "
                         f"released navigation code); default {DEFAULTS['beta_schedule']}")
@@ -154,11 +158,19 @@ def main_run(argv: list[str]) -> int:
 
 
 def _stopped(config: RunConfig, run_dir: Path, how: str) -> str:
+    """What a stopped run kept, what it lost and where a resume goes on: checkpoints are written
+    once per task, so the episodes of the task under way are lost and that task starts over."""
     done = checkpoint.tasks_done(run_dir / "checkpoint")
+    who = f"{how}: {config.method} seed {config.seed}"
+    if done == config.tasks:
+        return (f"{who} stopped in its final evaluation; every task is kept in "
+                f"{run_dir / 'checkpoint'}; a resume redoes only the evaluation")
+    lost = episodes_logged(run_dir, done)
     kept = (f"the checkpoint after task {done} is kept in {run_dir / 'checkpoint'}" if done
             else "no task had finished, so it starts over")
-    return (f"{how}: {config.method} seed {config.seed} stopped in task {done + 1}/{config.tasks}; "
-            f"{kept}; a resume continues at task {done + 1}")
+    return (f"{who} stopped in task {done + 1}/{config.tasks} with {lost} of its {config.episodes} "
+            f"episodes done, which are lost (checkpoints are per task); {kept}; a resume restarts "
+            f"at task {done + 1}, episode 1")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -171,6 +183,10 @@ def main(argv: list[str] | None = None) -> int:
         from dgcrl_ref.sweep.cli import main as sweep_main
 
         return sweep_main(argv[1:])
+    if argv and argv[0] == "rerun":
+        from dgcrl_ref import rerun
+
+        return rerun.main(argv[1:])
     if argv and argv[0] == "build-demos":
         from dgcrl_ref import initial_demos
 

@@ -1,14 +1,17 @@
 """What every command shares: one-line argument errors, argument types, and the exit codes of
-:mod:`dgcrl_ref.errors` (0 done, 2 bad input, 130 Ctrl-C, 1 a bug, with its traceback)."""
+:mod:`dgcrl_ref.errors` (0 done, 2 bad input, 3 a sweep's failed points, 130 Ctrl-C, 1 a bug,
+with its traceback)."""
 from __future__ import annotations
 
 import argparse
 import errno
+import math
 import sys
 import traceback
 from typing import Callable
 
 from dgcrl_ref.errors import EXIT_BUG, EXIT_INTERRUPTED, EXIT_USAGE, UsageError
+from dgcrl_ref.provenance import physical_memory
 
 BUG_REPORT = ("this is a bug in dgcrl_ref; please report it with the command you ran "
               "and the traceback above")
@@ -71,6 +74,30 @@ def fraction_or_path(text: str) -> str | float:
     if not 0 < value <= 1:
         raise argparse.ArgumentTypeError(f"a demonstration fraction must be in (0, 1], got {text}")
     return value
+
+
+MEMORY_SHARE = 0.8
+"""Work whose estimated memory exceeds this share of the machine's physical memory is refused."""
+
+
+def memory_text(size: int) -> str:
+    """A byte count as MiB or GiB, for the memory refusals."""
+    return f"{size / 2**30:.1f} GiB" if size >= 2**27 else f"{math.ceil(size / 2**20)} MiB"
+
+
+def too_large(parts: dict[str, int]) -> str | None:
+    """Why work whose estimate is ``parts`` (bytes by part) cannot run here, or None if it fits.
+
+    The commands check their estimate before any work, so that a budget too large is one line
+    and exit code 2, not a MemoryError traceback (or hours of swapping) part-way through.
+    """
+    total, available = sum(parts.values()), physical_memory()
+    if available is None or total <= MEMORY_SHARE * available:
+        return None
+    detail = ", ".join(f"{name} {memory_text(size)}" for name, size in parts.items())
+    return (f"would need about {memory_text(total)} of memory"
+            + (f" ({detail})" if len(parts) > 1 else "")
+            + f", more than {MEMORY_SHARE:.0%} of this machine's {memory_text(available)}")
 
 
 def os_error_message(err: OSError) -> str:

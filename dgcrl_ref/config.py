@@ -3,7 +3,7 @@ the options each method takes, and every check that can be made before any work 
 from __future__ import annotations
 
 import dataclasses
-import math
+import os
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -11,16 +11,15 @@ import gymnasium as gym
 import numpy as np
 
 import dgcrl_ref.envs  # noqa: F401  (registers the environments)
+from dgcrl_ref.commandline import too_large
 from dgcrl_ref.curriculum import CurriculumConfig
 from dgcrl_ref.envs import HORIZON
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.initial_demos import SHIPPED_SETS, shipped_demos_dir
 from dgcrl_ref.learner import TD3Config, check_device
-from dgcrl_ref.mlp import num_params
 from dgcrl_ref.presets import EVALUATION_TASK_SEED, get_preset
-from dgcrl_ref.provenance import physical_memory
 from dgcrl_ref.repository import Repository
-from dgcrl_ref.td3 import network_sizes
+from dgcrl_ref.td3 import network_memory
 
 METHODS = ("dgcrl", "naive", "reference", "itr", "etr")
 """dgcrl (the paper), naive (one TD3 through all tasks), reference (TD3 from scratch per task),
@@ -56,10 +55,6 @@ DEFAULTS = {"tasks": 50, "reset": "both", "beta_schedule": "paper", "noise_sched
 """Every setting's default that does not depend on the environment (those come from
 :mod:`dgcrl_ref.presets`, table A.1): N = 50 tasks (the paper's section 5), reset both (its
 section 4), beta and noise as SPEC.md section 3 states, the NumPy backend on the CPU."""
-
-MEMORY_SHARE = 0.8
-"""A run whose estimated memory exceeds this share of the machine's physical memory is refused."""
-
 
 class RunError(UsageError):
     """A bad configuration or run directory, found before any work starts (exit code 2)."""
@@ -114,14 +109,43 @@ class RunConfig:
     """The reading of Algorithm 1: "released-code" or "paper" (SPEC.md section 3). Last, with a
     default, so that configurations saved before it existed still load."""
 
-    def to_json(self) -> dict:
-        return dataclasses.asdict(self)
+    def to_json(self, run_dir: Path | None = None) -> dict:
+        """The fields as JSON; with ``run_dir``, a ``demos`` directory is written relative to
+        it when both lie in one tree (:func:`portable_path`), so that a run directory moved or
+        committed together with the run it replays still names it."""
+        data = dataclasses.asdict(self)
+        if run_dir is not None and _is_directory_setting(data["demos"]):
+            data["demos"] = portable_path(data["demos"], run_dir)
+        return data
 
     @classmethod
-    def from_json(cls, data: dict) -> "RunConfig":
-        data = dict(data)
+    def from_json(cls, data: dict, run_dir: Path | None = None) -> "RunConfig":
+        """The configuration ``config.json`` holds; a relative ``demos`` is resolved against
+        ``run_dir``. Keys that record rather than configure (:data:`RECORD_KEYS`) are ignored."""
+        data = {key: value for key, value in data.items() if key not in RECORD_KEYS}
         data["td3"] = TD3Config(**{**data["td3"], "hidden": tuple(data["td3"]["hidden"])})
+        demos = data.get("demos")
+        if run_dir is not None and _is_directory_setting(demos) and not Path(demos).is_absolute():
+            data["demos"] = str((Path(run_dir) / demos).resolve())
         return cls(**data)
+
+
+RECORD_KEYS = ("demos_sha256",)
+"""config.json keys beside the fields: ``demos_sha256``, the starting repository's
+:meth:`~dgcrl_ref.repository.Repository.content_sha256` (checked on resume and rerun)."""
+
+
+def _is_directory_setting(demos: str | None) -> bool:
+    return demos is not None and demos not in SHIPPED_SETS
+
+
+def portable_path(path: str | Path, run_dir: str | Path) -> str:
+    """``path`` relative to ``run_dir`` when the two share a directory below the filesystem's
+    root (one tree: a sweep, a results folder), else ``path`` absolute."""
+    target, base = Path(path).resolve(), Path(run_dir).resolve()
+    if len(Path(os.path.commonpath([target, base])).parts) > 1:
+        return os.path.relpath(target, base)
+    return str(target)
 
 
 def resolve_config(env: str, method: str = "dgcrl", seed: int = 6, **overrides) -> RunConfig:
@@ -156,7 +180,7 @@ def resolve_config(env: str, method: str = "dgcrl", seed: int = 6, **overrides) 
     except (TypeError, ValueError) as err:
         raise RunError(str(err)) from err
     config = RunConfig(**values)
-    _validate(config)
+    validate(config)
     return config
 
 
@@ -176,7 +200,9 @@ def _refuse_ignored(method: str, overrides: dict) -> None:
                        f"--method {method}, which {_WHAT_IT_DOES[method]}")
 
 
-def _validate(config: RunConfig) -> None:
+def validate(config: RunConfig) -> None:
+    """Every check of a configuration that can be made before work; RunError for the first
+    that fails (resolve_config runs it; so does a rerun of a stored config.json)."""
     if not isinstance(config.seed, int) or isinstance(config.seed, bool) or config.seed < 0:
         raise RunError(f"a seed is a non-negative integer, got {config.seed!r}")
     for name in ("tasks", "episodes", "batch_size", "buffer_size"):
@@ -279,12 +305,7 @@ def estimated_memory(config: RunConfig, obs_dim: int, act_dim: int) -> dict[str,
     the repository if every episode added a demonstration (the worst case)."""
     parts = {"per-episode records": config.tasks * config.episodes * RECORD_FIELDS * 8}
     if config.method in LEARNING_METHODS:
-        sizes = network_sizes(obs_dim, act_dim, config.td3.hidden)
-        n = num_params(sizes["actor"], config.td3.layer_norm) + 2 * num_params(sizes["critic"], config.td3.layer_norm)
-        itemsize = 4 if config.td3.dtype == "float32" else 8
-        # online: params, grads, two Adam moments; targets: params; + a batch's activations
-        widest = config.batch_size * max(config.td3.hidden) * 2 * (len(config.td3.hidden) + 1) * 8
-        parts["networks"] = n * 5 * itemsize + widest * 3
+        parts["networks"] = network_memory(obs_dim, act_dim, config.td3, config.batch_size)
         # rows are written only as transitions arrive (np.zeros maps untouched pages lazily)
         rows = min(config.buffer_size, config.tasks * config.episodes * HORIZON)
         parts["replay buffer"] = rows * (2 * obs_dim + act_dim + 2) * 8
@@ -295,14 +316,6 @@ def estimated_memory(config: RunConfig, obs_dim: int, act_dim: int) -> dict[str,
 
 def _check_memory(config: RunConfig, env) -> None:
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
-    parts = estimated_memory(config, obs_dim, act_dim)
-    total, available = sum(parts.values()), physical_memory()
-    if available is not None and total > MEMORY_SHARE * available:
-        detail = ", ".join(f"{name} {_gib(size)}" for name, size in parts.items())
-        raise RunError(f"this run would need about {_gib(total)} of memory ({detail}), more than "
-                       f"{MEMORY_SHARE:.0%} of this machine's {_gib(available)}; lower --tasks, "
-                       "--episodes or --hidden")
-
-
-def _gib(size: int) -> str:
-    return f"{size / 2**30:.1f} GiB" if size >= 2**27 else f"{math.ceil(size / 2**20)} MiB"
+    reason = too_large(estimated_memory(config, obs_dim, act_dim))
+    if reason:
+        raise RunError(f"this run {reason}; lower --tasks, --episodes or --hidden")

@@ -23,6 +23,7 @@ from dgcrl_ref.errors import UsageError
 from dgcrl_ref.io import load_npz, save_npz, unwritable_reason
 from dgcrl_ref.learner import Batch, TD3Config, make_learner
 from dgcrl_ref.presets import get_preset
+from dgcrl_ref.td3 import network_memory
 
 PRESET_SHAPES = {"navigation": ("navigation-v3", 2, 2, 0.1), "hopper": ("hopper", 11, 3, 1.0),
                  "half-cheetah": ("half-cheetah", 17, 6, 1.0), "ant": ("ant", 105, 8, 1.0)}
@@ -49,14 +50,29 @@ def _batches(stream: dict[str, np.ndarray]):
         yield batch, stream["smoothing_noise"][k]
 
 
+def _settings(preset: str, batch_size: int | None, hidden) -> tuple[TD3Config, int]:
+    """The float64 learner settings and the batch size of a recording (the environment's unless
+    given)."""
+    env_preset = get_preset(PRESET_SHAPES[preset][0])
+    fields = {"dtype": "float64"} | ({"hidden": tuple(hidden)} if hidden else {})
+    return TD3Config(**{**env_preset.td3.__dict__, **fields}), batch_size or env_preset.batch_size
+
+
+def estimated_memory(preset: str, updates: int, batch_size: int | None = None,
+                     hidden: tuple[int, ...] | None = None) -> dict[str, int]:
+    """Bytes :func:`record` holds at most, by part: the stream (float64 batches and noise draws,
+    all kept to be saved) and the learner, so that a budget too large is refused first."""
+    _, obs_dim, act_dim, _ = PRESET_SHAPES[preset]
+    config, batch_size = _settings(preset, batch_size, hidden)
+    return {"stream": updates * batch_size * (2 * obs_dim + 2 * act_dim + 2) * 8,
+            "networks": network_memory(obs_dim, act_dim, config, batch_size)}
+
+
 def record(path, preset: str = "navigation", updates: int = 200, batch_size: int | None = None,
            seed: int = 0, hidden: tuple[int, ...] | None = None) -> None:
     """Run our float64 NumPy TD3 on a seeded stream and save stream, start and end state."""
-    env_name, obs_dim, act_dim, max_action = PRESET_SHAPES[preset]
-    env_preset = get_preset(env_name)
-    fields = {"dtype": "float64"} | ({"hidden": tuple(hidden)} if hidden else {})
-    config = TD3Config(**{**env_preset.td3.__dict__, **fields})
-    batch_size = batch_size or env_preset.batch_size
+    _, obs_dim, act_dim, max_action = PRESET_SHAPES[preset]
+    config, batch_size = _settings(preset, batch_size, hidden)
     init_rng, stream_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(2))
     learner = make_learner("numpy", obs_dim, act_dim, max_action, config, init_rng)
     initial = learner.get_params()
@@ -103,28 +119,39 @@ def _parser() -> commandline.ArgumentParser:
     p = commandline.ArgumentParser(prog=PROG, description=__doc__.split("\n\n")[0])
     sub = p.add_subparsers(dest="command", required=True, parser_class=commandline.ArgumentParser)
     rec = sub.add_parser("record", help="write a stream file with our float64 NumPy TD3")
-    rec.add_argument("path", type=Path)
-    rec.add_argument("--preset", choices=list(PRESET_SHAPES), default="navigation")
-    rec.add_argument("--updates", type=commandline.positive_int, default=200)
-    rec.add_argument("--batch", type=commandline.positive_int, help="batch size (default: the environment's)")
-    rec.add_argument("--hidden", type=commandline.positive_int, nargs="+")
-    rec.add_argument("--seed", type=commandline.seed, default=0)
+    rec.add_argument("path", type=Path, help="the .npz stream file to write")
+    rec.add_argument("--preset", choices=list(PRESET_SHAPES), default="navigation",
+                     help="environment family whose shapes and TD3 settings to use (default navigation)")
+    rec.add_argument("--updates", type=commandline.positive_int, default=200,
+                     help="TD3 updates recorded, one synthetic batch each (default 200)")
+    rec.add_argument("--batch", type=commandline.positive_int,
+                     help="batch size (default: the environment's)")
+    rec.add_argument("--hidden", type=commandline.positive_int, nargs="+", metavar="WIDTH",
+                     help="hidden widths of the networks (default 400 300, table A.1)")
+    rec.add_argument("--seed", type=commandline.seed, default=0,
+                     help="seed of the initial parameters and of the stream (default 0)")
     rep = sub.add_parser("replay", help="replay a stream file on an installed backend")
-    rep.add_argument("path", type=Path)
-    rep.add_argument("--backend", default="torch")
-    rep.add_argument("--device", default="cpu")
+    rep.add_argument("path", type=Path, help="a stream file written by record")
+    rep.add_argument("--backend", default="torch", help="the learner backend to check (default torch)")
+    rep.add_argument("--device", default="cpu", help="its device (default cpu)")
     return p
 
 
-def _main(argv: list[str] | None) -> int:
-    args = _parser().parse_args(argv)
-    if args.command == "record":
-        reason = unwritable_reason(args.path.parent)
-        if reason or args.path.is_dir():
-            raise UsageError(f"{reason or f'{args.path} is a directory'}: cannot write the stream there")
-        record(args.path, args.preset, args.updates, args.batch, args.seed, args.hidden)
-        print(f"recorded {args.updates} updates -> {args.path}")
-        return 0
+def _record(args) -> int:
+    """``record``: refuse a place that cannot be written or a budget too large, then record."""
+    reason = unwritable_reason(args.path.parent)
+    if reason or args.path.is_dir():
+        raise UsageError(f"{reason or f'{args.path} is a directory'}: cannot write the stream there")
+    too_large = commandline.too_large(estimated_memory(args.preset, args.updates, args.batch, args.hidden))
+    if too_large:
+        raise UsageError(f"the recording {too_large}; lower --updates, --batch or --hidden")
+    record(args.path, args.preset, args.updates, args.batch, args.seed, args.hidden)
+    print(f"recorded {args.updates} updates -> {args.path}")
+    return 0
+
+
+def _replay(args) -> int:
+    """``replay``: the largest difference from our final state, for an installed backend."""
     try:
         meta, *_ = load_stream(args.path)
         config = TD3Config(**{**meta["config"], "hidden": tuple(meta["config"]["hidden"])})
@@ -138,6 +165,11 @@ def _main(argv: list[str] | None) -> int:
     worst = max(diffs, key=diffs.get)
     print(f"{len(diffs)} arrays compared; largest difference {diffs[worst]:.3e} in {worst}")
     return 0
+
+
+def _main(argv: list[str] | None) -> int:
+    args = _parser().parse_args(argv)
+    return _record(args) if args.command == "record" else _replay(args)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -37,6 +37,16 @@ def _cell(value) -> str:
     return str(int(value))
 
 
+def episodes_logged(run_dir: Path, task: int) -> int:
+    """Rows of ``progress.csv`` for ``task`` (0 without the file): for the task under way when a
+    run stopped, the episodes its checkpoint, written once per task, does not hold."""
+    try:
+        with open(Path(run_dir) / CSV_NAME, newline="") as f:
+            return sum(1 for row in csv.reader(f) if row[:1] == [str(task)])
+    except OSError:
+        return 0
+
+
 class EpisodeLog:
     """Writes each episode's trace row to ``run_dir/progress.csv`` and, if asked, TensorBoard."""
 

@@ -32,6 +32,7 @@ from dgcrl_ref.provenance import blas, versions
 from dgcrl_ref.replay import ReplayBuffer
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import run_episode, zero_policy
+from dgcrl_ref.td3 import network_memory
 
 
 SHIPPED_SETS = ("default", "paper-level")
@@ -89,6 +90,20 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
     return repository
 
 
+def estimated_memory(env_name: str, env: gym.Env, tasks: int, episodes: int) -> dict[str, int]:
+    """Bytes a build of ``tasks`` x ``episodes`` holds at most, by part: the learner, the replay
+    buffer (cleared at every default task: one task's transitions) and the repository if every
+    evaluation improves on the last (tasks x episodes sequences of H actions in float64, and as
+    much again padded into one array to replay them), so that a budget too large is refused first."""
+    preset = get_preset(env_name)
+    obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    horizon = env.spec.max_episode_steps
+    rows = min(preset.buffer_size, episodes * horizon)
+    return {"networks": network_memory(obs_dim, act_dim, preset.td3, preset.batch_size),
+            "replay buffer": rows * (2 * obs_dim + act_dim + 2) * 8,
+            "repository": tasks * episodes * horizon * act_dim * 8 * 2}
+
+
 def measure_quality(env_name: str, repository: Repository) -> dict:
     """The set's quality as the paper measures it: ITR's AP, the mean over the evaluation tasks
     (50, :data:`EVALUATION_TASK_SEED`) of the best demonstration's return, zero actions once a
@@ -135,6 +150,32 @@ def _output_dir(args) -> Path:
     return out
 
 
+def recorded_command(argv: list[str], cwd: Path | None = None) -> str:
+    """The build command as a set's provenance records it: as typed, except that an ``--out``
+    outside the current directory (``cwd``), absolute or climbing out of it, is recorded by
+    the folder's name alone. Where a set was written changes nothing in it, and a machine's own
+    paths must not travel with a set (nor with the grown repositories that inherit its
+    provenance); an ``--out`` inside the current directory is recorded relative to it."""
+    words = list(argv)
+    for i, word in enumerate(words):
+        name, inline, value = word.partition("=")
+        if len(name) > len("--o") and "--out".startswith(name):  # argparse takes --ou for --out
+            if inline:
+                words[i] = f"{name}={_portable_out(value, cwd)}"
+            elif i + 1 < len(words):
+                words[i + 1] = _portable_out(words[i + 1], cwd)
+    return f"{PROG} {shlex.join(words)}"
+
+
+def _portable_out(out: str, cwd: Path | None) -> str:
+    base = (cwd or Path.cwd()).resolve()
+    path = (base / out).resolve()  # an absolute out stays itself
+    try:
+        return path.relative_to(base).as_posix()
+    except ValueError:
+        return path.name
+
+
 def _main(argv: list[str]) -> int:
     args = _parser().parse_args(argv)
     out = _output_dir(args)
@@ -145,10 +186,14 @@ def _main(argv: list[str]) -> int:
     except (ImportError, ValueError) as err:
         raise UsageError(str(err)) from err
     K = args.tasks or get_preset(args.env).initial_demo_tasks
+    reason = commandline.too_large(estimated_memory(args.env, env, K, args.episodes))
+    if reason:
+        raise UsageError(f"{K} tasks x {args.episodes} episodes: this build {reason}; "
+                         "lower --tasks or --episodes")
     progress = Progress(K * args.episodes, enabled=not args.quiet)
     started = time.monotonic()
     repo = build_initial_repository(args.env, args.episodes, args.seed, args.tasks, args.backend, progress)
-    repo.provenance.update(command=f"{PROG} {shlex.join(argv)}",
+    repo.provenance.update(command=recorded_command(argv),
                            build_time_s=round(time.monotonic() - started, 1))
     repo.quality = measure_quality(args.env, repo)
     repo.save(out)

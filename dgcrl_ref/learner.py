@@ -146,7 +146,7 @@ def backend_class(backend: str):
     try:
         return found[0].load()
     except ImportError as err:
-        extra = " (install it with: pip install 'dgcrl-ref[torch]')" if backend == "torch" else ""
+        extra = " (install it with: pip install -c lock.txt -e '.[torch]')" if backend == "torch" else ""
         raise ValueError(f"backend {backend!r} is registered but cannot be imported: {err}{extra}") from err
 
 

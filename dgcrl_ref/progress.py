@@ -1,14 +1,26 @@
-"""One status line for long runs: seed, task, episode, guide horizon, last return, ETA."""
+"""One status line for long runs: seed, task, episode, guide horizon, last return, ETA, within
+79 columns (or the terminal's width) so that it never wraps."""
 from __future__ import annotations
 
+import shutil
 import sys
 import time
+
+MAX_WIDTH = 79
+"""Longest status line: an 80-column terminal wraps a line that fills its last column."""
 
 
 def clock(seconds: float) -> str:
     """h:mm:ss of a duration in seconds."""
     seconds = int(max(seconds, 0))
     return f"{seconds // 3600:d}:{seconds // 60 % 60:02d}:{seconds % 60:02d}"
+
+
+def line_width() -> int:
+    """Columns the status line may use: MAX_WIDTH, or fewer on a narrower terminal. A line that
+    wraps is never redrawn in place ("\\r" returns only to the start of its last row), so each
+    update would leave a copy on the screen."""
+    return max(1, min(MAX_WIDTH, shutil.get_terminal_size().columns - 1))
 
 
 class Progress:
@@ -24,6 +36,8 @@ class Progress:
         self.skipped = 0
         """Episodes done before this process started (resumed runs): counted, not timed."""
         self._last_draw = 0.0
+        self._width = 0
+        """Columns of the last status line drawn, cleared before a message."""
 
     def skip(self, episodes: int) -> None:
         """Count work an earlier process already did (a resumed run): the percentage goes on from
@@ -45,11 +59,11 @@ class Progress:
         if now - self._last_draw < 0.2 and episode + 1 < episodes:
             return
         self._last_draw = now
-        elapsed, eta = now - self.start, self.eta(now)
-        line = (f"seed {seed} | task {task + 1}/{tasks} | episode {episode + 1}/{episodes} "
-                f"| h {h:3d} | return {ret:9.3f} | {100 * self.done / self.total:5.1f}% "
-                f"| elapsed {clock(elapsed)} | ETA {clock(eta)}")
-        self.stream.write("\r" + line.ljust(110))
+        # single spaces, the labels part the fields: a paper-scale line fits 79 columns
+        line = (f"seed {seed} task {task + 1}/{tasks} episode {episode + 1}/{episodes} h {h} "
+                f"return {ret:.3f} {100 * self.done / self.total:.1f}% ETA {clock(self.eta(now))}")
+        self._width = line_width()
+        self.stream.write("\r" + line[:self._width].ljust(self._width))  # cut: huge seeds, returns
         self.stream.flush()
 
     def message(self, text: str, always: bool = False) -> None:
@@ -57,6 +71,6 @@ class Progress:
         if not (self.enabled or always):
             return
         if self.tty:
-            self.stream.write("\r" + " " * 110 + "\r")
+            self.stream.write("\r" + " " * self._width + "\r")
         self.stream.write(text + "\n")
         self.stream.flush()

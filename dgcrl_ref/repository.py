@@ -6,6 +6,7 @@ repository stores them, replays them to pick the guide of a new task, and saves 
 """
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -134,6 +135,18 @@ class Repository:
         return Selection(best, float(returns[best]), returns)
 
     # --- files -----------------------------------------------------------------------------
+
+    def content_sha256(self) -> str:
+        """A SHA-256 of the demonstrations alone (actions as float64, lengths, tasks, episodes,
+        stored returns, sources, in order), not of the files: provenance and quality notes may
+        change without changing what a run starts from."""
+        digest = hashlib.sha256(f"{self.act_dim} {self.horizon} {len(self)}".encode())
+        for d in self._demos:
+            digest.update(np.ascontiguousarray(d.actions, dtype="<f8").tobytes())
+            digest.update(np.array([d.length, d.task, d.episode], dtype="<i8").tobytes())
+            digest.update(np.array([d.stored_return], dtype="<f8").tobytes())
+            digest.update(d.source.encode() + b"\0")
+        return digest.hexdigest()
 
     def save(self, directory: Path) -> None:
         """Write ``demonstrations.npz`` and ``repository.json`` into ``directory`` atomically."""

@@ -61,7 +61,7 @@ def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
     if not config_path.is_file():
         raise RunError(f"{run_dir} holds files of something other than a dgcrl_ref run")
     try:
-        stored = RunConfig.from_json(load_json(config_path))
+        stored = RunConfig.from_json(load_json(config_path), run_dir)
     except (TypeError, KeyError, ValueError) as err:
         raise RunError(f"{config_path}: unreadable run configuration ({err})") from err
     if stored != config:
@@ -74,6 +74,17 @@ def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
         files = checkpoint.expected_files(config.method in LEARNING_METHODS,
                                           config.method in LEARNING_METHODS, config.method == "dgcrl")
         checkpoint.verified_folder(root, config.tasks, files)
+
+
+def _check_same_demos(state: "_Run", run_dir: Path) -> None:
+    """A run continued (or rerun) from its config.json must start from the demonstrations it
+    recorded: their content hash, where config.json holds one (runs made before it do not)."""
+    path = run_dir / "config.json"
+    recorded = load_json(path).get("demos_sha256") if path.is_file() else None
+    if recorded is not None and recorded != state.demos_sha256:
+        raise RunError(f"{path} records demonstrations with SHA-256 {recorded[:12]}..., but "
+                       f"{state.config.demos or 'the shipped set'} now holds {state.demos_sha256[:12]}...: "
+                       "the starting repository changed since the run was made")
 
 
 def holds_run(run_dir: Path) -> bool:
@@ -105,9 +116,10 @@ class _Run:
             self.learner = make_learner(config.backend, obs_dim, act_dim, max_action, config.td3,
                                         np.random.default_rng(learner_seq), device=config.device)
             self.buffer = ReplayBuffer(obs_dim, act_dim, config.buffer_size)
-        self.repository = None
+        self.repository = self.demos_sha256 = None
         if config.method in REPOSITORY_METHODS:
             repo = load_initial_repository(config, self.env)
+            self.demos_sha256 = repo.content_sha256()
             self.repository = (repo if config.demo_fraction == 1.0 else
                                repo.subsample(config.demo_fraction, np.random.default_rng(subsample_seq)))
         N, E = config.tasks, config.episodes
@@ -199,8 +211,10 @@ def run(config: RunConfig, run_dir: Path, resume: bool = False, progress: Progre
     state = _Run(config, run_dir)
     progress = progress or Progress(config.tasks * config.episodes, enabled=False)
     log = EpisodeLog(run_dir, tensorboard, config.episodes)
+    _check_same_demos(state, run_dir)
     run_dir.mkdir(parents=True, exist_ok=True)
-    save_json(run_dir / "config.json", config.to_json())
+    save_json(run_dir / "config.json", {**config.to_json(run_dir), **(
+        {"demos_sha256": state.demos_sha256} if state.demos_sha256 else {})})
     save_npz(run_dir / "tasks.npz", {"tasks": state.tasks})
     if resume and state.restore_checkpoint():
         progress.skip(state.tasks_done * config.episodes)

@@ -44,6 +44,17 @@ from dgcrl_ref.td3_params import (
 )
 
 
+def network_memory(obs_dim: int, act_dim: int, config: TD3Config, batch_size: int) -> int:
+    """Bytes a TD3 learner holds at most: the actor and twin critics (parameters, gradients,
+    two Adam moments, targets) and the activations of one minibatch, for the memory checks
+    that refuse a width too large before any network is built."""
+    sizes = network_sizes(obs_dim, act_dim, config.hidden)
+    n = num_params(sizes["actor"], config.layer_norm) + 2 * num_params(sizes["critic"], config.layer_norm)
+    itemsize = np.dtype(config.dtype).itemsize
+    widest = batch_size * max(config.hidden) * 2 * (len(config.hidden) + 1) * 8
+    return n * 5 * itemsize + widest * 3
+
+
 class NumpyTD3:
     """TD3 learner implementing :class:`dgcrl_ref.learner.Learner` with NumPy only."""
 

@@ -2,15 +2,25 @@
 import os
 
 import pytest
-from hypothesis import HealthCheck, settings
 
-settings.register_profile(
-    "default", deadline=None, max_examples=100, suppress_health_check=[HealthCheck.too_slow]
-)
-settings.register_profile(
-    "ci", deadline=None, max_examples=60, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
-)
-settings.load_profile("ci" if os.environ.get("CI") else "default")
+
+def _hypothesis_profiles() -> None:
+    """Load the Hypothesis profile of this machine (``ci`` under CI), where Hypothesis is
+    installed: the notebooks extra runs tests/test_notebooks.py without it."""
+    try:
+        from hypothesis import HealthCheck, settings
+    except ImportError:
+        return
+    settings.register_profile(
+        "default", deadline=None, max_examples=100, suppress_health_check=[HealthCheck.too_slow]
+    )
+    settings.register_profile(
+        "ci", deadline=None, max_examples=60, derandomize=True, suppress_health_check=[HealthCheck.too_slow]
+    )
+    settings.load_profile("ci" if os.environ.get("CI") else "default")
+
+
+_hypothesis_profiles()
 
 @pytest.fixture(scope="session")
 def demos(tmp_path_factory):

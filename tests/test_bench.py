@@ -44,9 +44,14 @@ def test_matmul_reference_is_the_updates_products(monkeypatch, obs, act, hidden,
     assert recorded_products(monkeypatch, obs, act, hidden, B, delay) == expected
 
 
-def test_bench_prints_both_tables(capsys):
+def test_bench_prints_both_tables_and_warns_that_a_busy_machine_spoils_them(capsys, monkeypatch):
+    monkeypatch.setattr(bench.os, "getloadavg", lambda: (64.0, 1.0, 1.0))
     bench.main(["td3", "--threads", "1", "--seconds", "0.4", "--repeats", "1", "--hidden", "16", "16"])
-    lines = capsys.readouterr().out.splitlines()
+    printed = capsys.readouterr()
+    assert printed.err.count("\n") == 1 and "the 1-minute load is 64.00" in printed.err
+    assert "the timings are suspect" in printed.err
+    lines = printed.out.splitlines()
+    assert lines[-1].startswith("load before measuring: 64.00 (1-minute average)")
     rate_row = lines[2].split()
     split_header, split_row = lines[3].split(), lines[4].split()
     assert rate_row[0] == "1" and float(rate_row[1]) > 0
@@ -57,3 +62,21 @@ def test_bench_prints_both_tables(capsys):
     assert total == pytest.approx(1e3 / float(rate_row[1]), rel=1e-2)
     assert matmul > 0 and optimizer > 0
     assert matmul + optimizer + rest == pytest.approx(total, abs=2e-3)
+
+
+@pytest.mark.parametrize("load,cores,threads,warns", [
+    (0.9, 2, 1, False), (1.1, 2, 1, True), (0.1, 2, 2, True), (3.9, 8, 4, False), (None, 2, 2, False),
+])
+def test_a_warning_when_the_load_exceeds_the_cores_left_free(load, cores, threads, warns):
+    warning = bench.load_warning(load, cores, threads)
+    assert (warning is not None) == warns
+    if warns:
+        assert f"{load:.2f} on {cores} cores" in warning and "\n" not in warning
+
+
+def test_the_worker_estimate_covers_the_networks_and_the_matmul_operands():
+    args = bench._parser().parse_args(["td3", "--hidden", "1000", "1000", "--batch", "4", "--obs", "2",
+                                        "--act", "2", "--dtype", "float64"])
+    # the 1000 x 1000 layers of the actor and both critics, five copies each (parameters,
+    # gradients, two Adam moments, targets), in float64
+    assert bench.worker_memory(args) >= 3 * 5 * 1000 * 1000 * 8

@@ -43,3 +43,9 @@ def test_foreign_file_is_refused(tmp_path):
     np.savez(path, a=np.zeros(3))
     with pytest.raises(ValueError, match="cross-check stream"):
         crosscheck.load_stream(path)
+
+
+def test_every_option_of_record_says_what_it_does():
+    subcommands = next(a for a in crosscheck._parser()._actions if a.dest == "command")
+    record = subcommands.choices["record"]
+    assert all(action.help for action in record._actions)

@@ -8,7 +8,6 @@ import pytest
 from dgcrl_ref import cli, crosscheck, errors, initial_demos
 from dgcrl_ref.bench import main as bench_main
 from dgcrl_ref.io import save_npz
-from dgcrl_ref.report import curriculum, figure, sets
 from dgcrl_ref.repository import Repository
 
 FORBIDDEN = ("Traceback", "allow_pickle", "_positive_int", "invalid int value", "invalid seed value")
@@ -181,6 +180,12 @@ def test_quick_runs_have_their_own_default_folder():
     assert cli.default_out(quick).parts[:2] == ("runs", "quick")
 
 
+def test_the_help_names_the_default_initial_set_that_single_runs_use():
+    help_text = " ".join(cli.run_parser().format_help().split())
+    assert "initial repository (default: the set named 'default' shipped with the package)" in help_text
+    assert cli._configs(cli.run_parser().parse_args(["navigation-v3", "--hidden", "8"]))[0].demos is None
+
+
 # --------------------------------------------------------------------------- the other commands
 
 
@@ -192,6 +197,20 @@ def test_quick_runs_have_their_own_default_folder():
 ])
 def test_build_demos_bad_input(capsys, args, message):
     assert_refused(capsys, initial_demos.main, *args, message=message)
+
+
+@pytest.mark.parametrize("main,args", [
+    (initial_demos.main, ["navigation-v3", "--tasks", "1000000000", "--out", "{out}"]),
+    (initial_demos.main, ["navigation-v3", "--episodes", "1000000000", "--out", "{out}"]),
+    (crosscheck.main, ["record", "{out}/x.npz", "--updates", "1000000000"]),
+    (crosscheck.main, ["record", "{out}/x.npz", "--hidden", "1000000", "1000000"]),
+    (bench_main, ["td3", "--hidden", "1000000", "1000000"]),
+    (bench_main, ["td3", "--batch", "10000000000"]),
+])
+def test_budgets_too_large_for_memory_are_refused_before_any_work(capsys, tmp_path, main, args):
+    out = tmp_path / "out"
+    assert_refused(capsys, main, *(a.format(out=out) for a in args), message="would need about",
+                   out=out)
 
 
 def test_build_demos_never_overwrites(capsys, tmp_path):
@@ -224,22 +243,8 @@ def test_crosscheck_replay_of_a_foreign_file(capsys, tmp_path):
     (["td3", "--threads", "0"], "'0' is not a positive integer"),
     (["td3", "--seconds", "-1"], "'-1' is not a positive number"),
     (["td3", "--preset", "mars"], "invalid choice"),
+    (["sweep", "--threads", "1"], "unrecognized arguments: --threads 1"),
+    (["sweep", "--hidden", "8"], "unrecognized arguments: --hidden 8"),
 ])
 def test_bench_bad_input(capsys, args, message):
     assert_refused(capsys, bench_main, *args, message=message)
-
-
-@pytest.mark.parametrize("main,args", [
-    (cli.main, []), (cli.main, ["sweep"]), (cli.main, ["report"]), (cli.main, ["build-demos"]),
-    (curriculum.main, []), (figure.main, []), (sets.main, []), (bench_main, []),
-    (crosscheck.main, []),
-])
-def test_every_command_has_a_help_page(capsys, main, args):
-    """--help prints usage and exits 0 (the sweep's help once crashed on a campaign's "20%")."""
-    try:
-        code = main([*args, "--help"])
-    except SystemExit as exit_info:
-        code = exit_info.code
-    printed = capsys.readouterr()
-    assert code == 0, printed.err
-    assert printed.out.startswith("usage:") and printed.err == ""

@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from dgcrl_ref import cli, errors, initial_demos, runner
+from dgcrl_ref.config import resolve_config
 from dgcrl_ref.io import load_npz, save_json, save_npz
 from dgcrl_ref.progress import Progress
 
@@ -57,6 +58,30 @@ def test_ctrl_c_says_where_and_how_to_resume(monkeypatch, capsys, tmp_path, demo
     whole, cut = load_npz(finished / "results.npz"), load_npz(out / "seed_6" / "results.npz")
     for key in whole:
         np.testing.assert_array_equal(whole[key], cut[key], err_msg=key)
+
+
+def test_ctrl_c_in_a_task_says_how_many_episodes_are_lost(monkeypatch, capsys, tmp_path, demos):
+    original, logged = runner.EpisodeLog.episode, []
+
+    def log_then_stop(self, task, episode, row):  # Ctrl-C after episode 1 of task 3
+        original(self, task, episode, row)
+        logged.append(1)
+        if len(logged) == 5:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner.EpisodeLog, "episode", log_then_stop)
+    assert cli.main(args_for(tmp_path / "out", demos)) == errors.EXIT_INTERRUPTED
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1
+    assert "stopped in task 3/3 with 1 of its 2 episodes done, which are lost" in err
+    assert "checkpoint after task 2" in err and "a resume restarts at task 3, episode 1" in err
+
+
+def test_a_stop_in_the_final_evaluation_loses_no_task(tmp_path):
+    config = resolve_config("navigation-v3", tasks=3, episodes=2, hidden=(8,))
+    save_json(tmp_path / "checkpoint" / "latest.json", {"tasks_done": 3})
+    message = cli._stopped(config, tmp_path, "interrupted")
+    assert "stopped in its final evaluation" in message and "redoes only the evaluation" in message
 
 
 def test_a_real_sigint(tmp_path, demos):

@@ -3,10 +3,11 @@ import gymnasium as gym
 import numpy as np
 import pytest
 
-from dgcrl_ref.initial_demos import (DEFAULT_EPISODES, SHIPPED_SETS, build_initial_repository,
-                                    measure_quality, shipped_demos_dir)
+from dgcrl_ref import initial_demos
+from dgcrl_ref.initial_demos import (DEFAULT_EPISODES, PROG, SHIPPED_SETS, build_initial_repository,
+                                    measure_quality, recorded_command, shipped_demos_dir)
 from dgcrl_ref.presets import DEFAULT_TASK_SEED, PRESETS
-from dgcrl_ref.provenance import differing_versions
+from dgcrl_ref.provenance import differing_blas, differing_versions
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import run_episode, zero_policy
 
@@ -31,6 +32,31 @@ def test_returns_improve_within_each_default_task():
         assert all(b > a for a, b in zip(returns, returns[1:]))
 
 
+def test_the_recorded_command_names_no_machine_path(monkeypatch, tmp_path):
+    """A set's provenance travels with it (and with every repository grown from it): an --out
+    outside the current directory is recorded by the folder's name, one inside it relative to
+    it, everything else as typed."""
+    here = tmp_path / "here"
+    here.mkdir()
+
+    def recorded(*argv):
+        return recorded_command(["navigation-v1", "--tasks", "1", *argv], cwd=here)
+
+    typed = f"{PROG} navigation-v1 --tasks 1"
+    assert recorded("--out", str(tmp_path / "sets" / "k1")) == f"{typed} --out k1"
+    assert recorded(f"--out={tmp_path}/sets/k1", "--quiet") == f"{typed} --out=k1 --quiet"
+    assert recorded("--ou", "../sets/k1") == f"{typed} --ou k1"
+    assert recorded("--out", str(here / "demos" / "k1")) == f"{typed} --out demos/k1"
+    assert recorded("--out", "demos/k1") == f"{typed} --out demos/k1"
+    assert recorded("--overwrite-shipped", "paper-level") == f"{typed} --overwrite-shipped paper-level"
+    monkeypatch.chdir(here)
+    out = tmp_path / "elsewhere" / "set"
+    assert initial_demos.main(["navigation-v1", "--tasks", "1", "--episodes", "1", "--quiet",
+                               "--out", str(out)]) == 0
+    assert Repository.load(out).provenance["command"] == (
+        f"{PROG} navigation-v1 --tasks 1 --episodes 1 --quiet --out set")
+
+
 SETS = [(env, name) for name in SHIPPED_SETS for env in PRESETS]
 """Every shipped set: (env, set name)."""
 PREFIX_EPISODES = 12
@@ -48,6 +74,14 @@ def versions_note(repo) -> str:
     """'' when this process runs the library versions the set was built under, else what differs."""
     differ = differing_versions(repo.provenance["versions"])
     return ", ".join(f"{name} {built} (built) vs {here} (here)" for name, (built, here) in differ.items())
+
+
+def kernel_note(repo) -> str:
+    """'' when this process runs the BLAS kernel the set was built under, else both kernels: the
+    learner's matrix products round differently under another kernel (SPEC.md section 3, "Bit
+    for bit"), so rebuilt actions differ in their last bits there."""
+    differ = differing_blas(repo.provenance.get("blas"))
+    return "" if differ is None else f"OpenBLAS kernel {differ[0]} (built) vs {differ[1]} (here)"
 
 
 @pytest.mark.parametrize("env,name", SETS)
@@ -75,12 +109,47 @@ def test_shipped_set_starts_with_what_the_code_builds(env, name):
     episodes (a cheap guard against code drift; rebuilding all is build-demos).
     """
     repo = shipped(env, name)
-    note = versions_note(repo)
+    note = versions_note(repo) or kernel_note(repo)
     if note:
-        pytest.skip(f"bit-for-bit rebuild not compared: {note}")
+        pytest.skip(f"bit-for-bit rebuild not compared: {note}; "
+                    "test_shipped_navigation_set_rebuilds_closely_on_any_kernel checks it there")
     episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
     first = [d for d in repo if d.task == 0 and d.episode < episodes]
     assert_same(build_initial_repository(env, episodes=episodes, tasks=1, seed=0), first)
+
+
+KERNEL_ATOL = 1e-6
+"""Actions rebuilt under another BLAS kernel stay this close to the shipped ones (measured: at
+most 2.1e-8 between the SkylakeX and Haswell kernels over the first 12 episodes)."""
+
+
+@pytest.mark.parametrize("env,name", [s for s in SETS if s[0].startswith("navigation")])
+def test_shipped_navigation_set_rebuilds_closely_on_any_kernel(env, name):
+    """What holds on every CPU: the same demonstrations (tasks, episodes, lengths) with actions
+    and returns within a tolerance. Navigation's dynamics are smooth, so rounding differences do
+    not grow into other trajectories over a few episodes; MuJoCo's contacts are chaotic, so
+    there only the determinism below holds across kernels."""
+    repo = shipped(env, name)
+    note = versions_note(repo)
+    if note:
+        pytest.skip(f"rebuild not compared: {note}")
+    episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
+    first = [d for d in repo if d.task == 0 and d.episode < episodes]
+    rebuilt = list(build_initial_repository(env, episodes=episodes, tasks=1, seed=0))
+    assert [(d.task, d.episode, d.length) for d in rebuilt] == [(d.task, d.episode, d.length) for d in first]
+    for x, y in zip(rebuilt, first):
+        np.testing.assert_allclose(x.actions, y.actions, rtol=0, atol=KERNEL_ATOL)
+        assert x.stored_return == pytest.approx(y.stored_return, abs=1e-4)
+
+
+@pytest.mark.parametrize("env", ["hopper", "navigation-v3"])
+def test_a_rebuild_on_this_kernel_is_bit_for_bit(env):
+    """Same seed, same bits on one machine whatever its kernel (the MuJoCo sets' guarantee on a
+    CPU whose kernel is not the shipped one's)."""
+    if PRESETS[env].env_id.endswith("Vel-v0"):
+        pytest.importorskip("mujoco", reason="the locomotion sets need the mujoco extra")
+    assert_same(build_initial_repository(env, episodes=3, tasks=1, seed=0),
+                build_initial_repository(env, episodes=3, tasks=1, seed=0))
 
 
 @pytest.mark.parametrize("env", list(PRESETS))

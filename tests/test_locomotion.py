@@ -6,7 +6,7 @@ import warnings
 import numpy as np
 import pytest
 
-pytest.importorskip("mujoco", reason="MuJoCo not installed: pip install 'dgcrl-ref[mujoco]'")
+pytest.importorskip("mujoco", reason="MuJoCo not installed: pip install -c lock.txt -e '.[mujoco]'")
 
 import gymnasium as gym  # noqa: E402
 import mujoco  # noqa: E402
@@ -209,7 +209,7 @@ def test_missing_mujoco_says_how_to_install(monkeypatch):
     monkeypatch.setitem(sys.modules, "mujoco", None)  # `import mujoco` now raises ImportError
     monkeypatch.delitem(sys.modules, locomotion.__name__)
     monkeypatch.setattr(dgcrl_ref.envs, "locomotion", locomotion)  # restored after the re-import
-    with pytest.raises(ImportError, match=re.escape("pip install 'dgcrl-ref[mujoco]'")):
+    with pytest.raises(ImportError, match=re.escape("pip install -c lock.txt -e '.[mujoco]'")):
         gym.make(ENV_IDS["half-cheetah"])
     reloaded = sys.modules[locomotion.__name__]
     assert reloaded is not locomotion and reloaded.sample_velocity_tasks("ant", 2, seed=0).shape == (2, 1)

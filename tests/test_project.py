@@ -1,6 +1,10 @@
 """The project's own promises: CI runs the README's test command; no pickle, no global RNG."""
 import re
+import shutil
+import subprocess
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -52,3 +56,32 @@ def test_the_project_stands_alone():
     offenders = [f"{path.relative_to(ROOT)}:{n}" for path in files if path.name != "test_project.py"
                  for n, line in enumerate(path.read_text().splitlines(), 1) if forbidden.search(line)]
     assert offenders == []
+
+
+MACHINE_PATH = re.compile(r"(?<![\w.~-])/(?:tmp|work|root|home|Users)/")
+"""An absolute path into a machine's own folders (not a relative one such as runs/tmp/)."""
+
+
+def test_no_committed_file_names_a_machine_path():
+    """Every committed result reruns from the repository alone: no tracked file of results/,
+    dgcrl_ref/, notebooks/, README.md or SPEC.md names an absolute path under /tmp, /work,
+    /root, /home or /Users (text and binary files alike, read as they are in the checkout)."""
+    if shutil.which("git") is None:
+        pytest.skip("git is not installed")
+    top = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--show-toplevel"],
+                         capture_output=True, text=True)
+    if top.returncode != 0 or Path(top.stdout.strip()).resolve() != ROOT.resolve():
+        pytest.skip(f"{ROOT} is not the top of a git checkout")
+    listed = subprocess.run(["git", "-C", str(ROOT), "ls-files", "-z", "--", "results", "dgcrl_ref",
+                             "notebooks", "README.md", "SPEC.md"], capture_output=True, check=True)
+    names = [name for name in listed.stdout.decode().split("\0") if name]
+    assert names, "git lists no tracked file under results/, dgcrl_ref/, notebooks/"
+    offenders = []
+    for name in names:
+        path = ROOT / name
+        if not path.is_file():  # deleted in the checkout, not yet in the index
+            continue
+        text = path.read_bytes().decode("utf-8", errors="replace")
+        offenders += [f"{name}:{n}: {line.strip()[:160]}"
+                      for n, line in enumerate(text.splitlines(), 1) if MACHINE_PATH.search(line)]
+    assert offenders == [], "machine paths in committed files:\n" + "\n".join(offenders)

@@ -356,3 +356,13 @@ def test_seeds_that_no_run_has_are_refused(runs_root, tmp_path, capsys):
     code, _ = run_report(tmp_path, runs_root, "--seeds", 7)
     err = capsys.readouterr().err
     assert code == 2 and "--seeds 7: no run under" in err and "(its seeds: 6, 14, 20)" in err
+
+
+def test_discovery_skips_runs_a_sweep_set_aside_as_damaged(tmp_path):
+    """A sweep moves a run whose checkpoint is damaged to ``<run>.damaged-<n>``: no result."""
+    from dgcrl_ref.report.runs import find_run_dirs
+
+    kept = write_run(tmp_path, "navigation-v1", "dgcrl", 6)
+    damaged = write_run(tmp_path / "x", "navigation-v1", "dgcrl", 14)
+    damaged.rename(damaged.with_name(f"{damaged.name}.damaged-1"))
+    assert find_run_dirs([tmp_path]) == [kept.resolve()]

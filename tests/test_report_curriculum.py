@@ -26,7 +26,7 @@ def hand_made(r, r_thr, rolled_back, g) -> curriculum.Traced:
     run = Run(Path("x"), "navigation-v3", "dgcrl", 6, r, np.zeros(len(r)), None, len(r))
     return curriculum.Traced(run, r, np.zeros_like(r, dtype=int), np.asarray(r_thr, float),
                              np.asarray(rolled_back, bool), np.asarray(g, float),
-                             np.arange(1, len(r) + 1), None)
+                             np.arange(1, len(r) + 1), np.ones(len(r), int), None)
 
 
 def test_the_dip_is_the_gap_to_the_guide_and_its_rollbacks_below_the_threshold():
@@ -55,6 +55,35 @@ def test_the_repository_grows_from_the_initial_set(runs, demos):
         t = curriculum.load_traced(load_run(run_dir))
         added = np.load(run_dir / "results.npz")["added"].sum(axis=1)
         np.testing.assert_array_equal(t.sizes, initial + np.cumsum(added))
+
+
+def test_each_task_counts_its_own_additions_not_the_initial_set(runs, demos):
+    initial = len(Repository.load(demos / "v3"))
+    for run_dir in find_run_dirs([runs / "dgcrl"]):
+        t = curriculum.load_traced(load_run(run_dir))
+        added = np.load(run_dir / "results.npz")["added"].sum(axis=1)
+        np.testing.assert_array_equal(t.added, added)
+        assert t.added[0] == t.sizes[0] - initial  # the first task: its size less the initial set
+        rows = curriculum.worst_tasks([t])
+        assert {r["task"]: r["added"] for r in rows} == {i + 1: added[i] for i in range(len(added))}
+        table = curriculum.markdown([t]).splitlines()
+        worst = [line for line in table if line.startswith("| ") and line.count("|") == 7][1:]
+        assert [line.split(" | ")[-1] for line in worst] == [f"{added[r['task'] - 1]} |" for r in rows]
+
+
+def test_counts_print_as_integers_and_means_of_counts_keep_a_decimal():
+    assert [curriculum._count(x) for x in (85.0, 0.0, 1.5)] == ["85", "0", "1.5"]
+
+
+def test_the_repository_size_axis_has_integer_ticks(runs, tmp_path, monkeypatch):
+    figures = []
+    monkeypatch.setattr(curriculum, "save_figure", lambda fig, base: figures.append(fig) or [])
+    traced = curriculum.load_traced_runs([runs / "dgcrl"])
+    curriculum.plot(traced, tmp_path / "c", reps=20, seed=0)
+    size_axis = figures[0].axes[1]
+    figures[0].canvas.draw()  # tick positions are fixed when the figure is drawn
+    ticks = size_axis.get_yticks()
+    assert len(ticks) and all(float(tick).is_integer() for tick in ticks)
 
 
 def test_the_command_writes_the_table_figure_and_numbers_of_dgcrl_runs_only(runs, tmp_path):

@@ -1,10 +1,15 @@
-"""Sweeps: a tiny grid on the local pool (and on Ray) gives exactly the runs made one by one; the
-driver respects dependencies and failures; a killed sweep resumes to the same results."""
+"""Sweeps: a tiny grid on local workers (and on Ray) gives exactly the runs made one by one; the
+driver respects dependencies and failures; a killed sweep resumes to the same results; and a
+sweep loses nothing: a worker killed from outside, a point past its --timeout, a run directory
+that cannot be written, a damaged checkpoint each fail (or restart) their point alone, with the
+reason in sweep.json and the point's run.log, and failed points exit with code 3."""
 import json
 import os
+import re
 import signal
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -12,15 +17,18 @@ import numpy as np
 import pytest
 
 from dgcrl_ref import runner
-from dgcrl_ref.config import resolve_config
+from dgcrl_ref.config import RunError, resolve_config
+from dgcrl_ref.errors import EXIT_FAILED_POINTS
 from dgcrl_ref.io import load_npz
 from dgcrl_ref.sweep import cli as sweep_cli
-from dgcrl_ref.sweep.drive import drive
-from dgcrl_ref.sweep.engines import run_point
-from dgcrl_ref.sweep.index import SweepIndex, SweepLock
+from dgcrl_ref.sweep.drive import POLL_S, drive
+from dgcrl_ref.sweep.engines import LocalEngine, run_point
+from dgcrl_ref.sweep.index import SweepIndex, SweepLock, driver_alive
 from dgcrl_ref.sweep.points import Grid, Point, expand
 
 TINY = ["--envs", "navigation-v3", "--tasks", "2", "--episodes", "3", "--hidden", "8"]
+NAIVE = [*TINY, "--methods", "naive", "--no-reference", "--quiet"]
+"""Tiny points that need no demonstrations (the demos fixture takes a while to build)."""
 
 
 def sweep(*args):
@@ -81,12 +89,49 @@ def test_rerunning_a_finished_sweep_changes_nothing(local_sweep, demos):
     assert {p: p.stat().st_mtime_ns for p in local_sweep.rglob("results.npz")} == before
 
 
-def test_ray_engine_gives_the_same_results(local_sweep, demos, tmp_path):
+def saved_points(sweep_dir: Path) -> dict:
+    return {p["id"]: p for p in json.loads((sweep_dir / "sweep.json").read_text())["points"]}
+
+
+STARTED = re.compile(r"sweep: point (\S+) starts in pid (\d+)")
+
+
+def kill_first_started(sweep_dir: Path, killed: dict, which=lambda point_id: True) -> None:
+    """SIGKILL (as an out-of-memory kill would) the worker of the first point of ``which`` whose
+    run.log says it started; its id goes into ``killed``."""
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not killed:
+        for log in sweep_dir.rglob("run.log") if sweep_dir.is_dir() else ():
+            match = STARTED.search(log.read_text())
+            if match and which(match[1]):
+                os.kill(int(match[2]), signal.SIGKILL)
+                killed["id"] = match[1]
+                break
+        time.sleep(0.01)
+
+
+def in_background(target, *args) -> threading.Thread:
+    thread = threading.Thread(target=target, args=args, daemon=True)
+    thread.start()
+    return thread
+
+
+def test_ray_engine_gives_the_same_results(local_sweep, demos, tmp_path, monkeypatch):
+    """... with a local Ray of its own (RAY_ADDRESS names no cluster), and a worker killed
+    mid-run: its task fails, the point runs again from its checkpoint (--max-failures 1), and the
+    results are still those of the uninterrupted local sweep."""
     pytest.importorskip("ray")
-    out = tmp_path / "ray"
+    monkeypatch.setenv("RAY_ADDRESS", "127.0.0.1:1")
+    out, killed = tmp_path / "ray", {}
+    killer = in_background(kill_first_started, out, killed, lambda point_id: "/naive/" in point_id)
     assert sweep(*TINY, "--methods", "dgcrl", "naive", "itr", "etr", "--seeds", "6", "14",
-                 *demos_args(demos), "--out", out, "--jobs", "2", "--engine", "ray", "--quiet") == 0
+                 *demos_args(demos), "--out", out, "--jobs", "2", "--engine", "ray", "--quiet",
+                 "--max-failures", "1") == 0
+    killer.join()
     assert_same_results(all_results(local_sweep), all_results(out))
+    point = saved_points(out)[killed["id"]]
+    assert point["status"] == "done" and point["attempts"] == 2, point
+    assert "attempt 1 failed: " in (out / killed["id"] / "run.log").read_text()
 
 
 def test_status_reads_a_finished_sweep(local_sweep, capsys):
@@ -99,10 +144,13 @@ def test_status_reads_a_finished_sweep(local_sweep, capsys):
 
 
 class FakeEngine:
-    """Runs each submitted point at once, failing the ids in ``fail``; records the order."""
+    """Runs each submitted point at once; records the order. The ids in ``fail`` fail (given
+    as a dict: the number of first attempts that fail), those in ``hang`` never end."""
 
-    def __init__(self, fail=()):
-        self.fail, self.order, self.pending = set(fail), [], []
+    def __init__(self, fail=(), hang=(), wall_time_s=0.0):
+        self.fail = fail if isinstance(fail, dict) else dict.fromkeys(fail, float("inf"))
+        self.hang, self.wall_time_s = set(hang), wall_time_s
+        self.order, self.pending, self.cancelled = [], [], []
 
     def submit(self, sweep_dir, point):
         self.order.append(point["id"])
@@ -111,10 +159,20 @@ class FakeEngine:
         return handle
 
     def finished(self, handles, timeout):
-        handle, point_id = self.pending.pop(0)
-        failed = point_id in self.fail
+        ending = [(h, point_id) for h, point_id in self.pending if point_id not in self.hang]
+        if not ending:
+            time.sleep(timeout)
+            return []
+        self.pending.remove(ending[0])
+        handle, point_id = ending[0]
+        failed = self.order.count(point_id) <= self.fail.get(point_id, 0)
         return [(handle, {"status": "failed" if failed else "done",
-                          "error": "RuntimeError: boom" if failed else None, "wall_time_s": 0.0})]
+                          "error": "RuntimeError: boom" if failed else None,
+                          "wall_time_s": self.wall_time_s})]
+
+    def cancel(self, handle):
+        self.cancelled.append(handle)
+        self.pending = [(h, point_id) for h, point_id in self.pending if h is not handle]
 
 
 def fake_index(tmp_path, grid):
@@ -161,6 +219,40 @@ def test_a_failure_skips_its_dependants_and_stops_nothing_else(tmp_path):
     assert {p["id"]: p["status"] for p in saved["points"]} == index.status
 
 
+SEED_6, SEED_14 = "navigation-v3/naive/seed_6", "navigation-v3/naive/seed_14"
+
+
+def naive_index(tmp_path, seeds=(6, 14)):
+    return fake_index(tmp_path, Grid(("navigation-v3",), ("naive",), seeds, with_reference=False))
+
+
+def test_a_failed_point_runs_again_up_to_max_failures_times(tmp_path):
+    index = naive_index(tmp_path)
+    drive(index, FakeEngine(fail={SEED_6: 2, SEED_14: 3}), jobs=2, max_failures=2)
+    assert index.status == {SEED_6: "done", SEED_14: "failed"}
+    assert {p: s["attempts"] for p, s in saved_points(tmp_path).items()} == {SEED_6: 3, SEED_14: 3}
+    log = (tmp_path / SEED_6 / "run.log").read_text()
+    assert "attempt 2 failed: RuntimeError: boom; retrying from its checkpoint" in log
+    assert "attempt 3 failed: RuntimeError: boom\n" in (tmp_path / SEED_14 / "run.log").read_text()
+
+
+def test_a_point_past_its_timeout_is_stopped_as_failed(tmp_path):
+    index, engine = naive_index(tmp_path), FakeEngine(hang={SEED_6})
+    started = time.monotonic()
+    drive(index, engine, jobs=2, timeout=0.2)
+    assert time.monotonic() - started < POLL_S  # stopped on time, not at the next redraw
+    assert len(engine.cancelled) == 1 and index.status == {SEED_6: "failed", SEED_14: "done"}
+    assert saved_points(tmp_path)[SEED_6]["error"] == "timed out after 0.2 s"
+    assert "attempt 1 failed: timed out after 0.2 s" in (tmp_path / SEED_6 / "run.log").read_text()
+
+
+def test_a_resumed_point_sums_the_wall_time_of_every_segment(tmp_path):
+    index = naive_index(tmp_path, seeds=(6,))
+    index.wall_time[SEED_6] = 5.0  # the segment before an interruption
+    drive(index, FakeEngine(fail={SEED_6: 1}, wall_time_s=2.0), jobs=1, max_failures=1)
+    assert index.status[SEED_6] == "done" and saved_points(tmp_path)[SEED_6]["wall_time_s"] == 9.0
+
+
 def test_a_failing_point_records_its_error_in_its_log(tmp_path):
     point = Point("navigation-v3", "naive", 6, common=(("hidden", [0]),))
     result = run_point(str(tmp_path), point.to_json())
@@ -193,6 +285,89 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_results(tmp_path, demos):
     assert_same_results(all_results(whole), all_results(cut))
 
 
+# --------------------------------------------------------------------------- faults
+
+
+def test_a_worker_killed_from_outside_fails_only_its_point(tmp_path):
+    out, killed = tmp_path / "s", {}
+    killer = in_background(kill_first_started, out, killed)
+    code = sweep(*NAIVE, "--seeds", 6, 14, 20, "--jobs", 2, "--out", out)
+    killer.join()
+    points = saved_points(out)
+    assert code == EXIT_FAILED_POINTS
+    assert points.pop(killed["id"])["error"] == "worker died: killed by signal SIGKILL"
+    assert [p["status"] for p in points.values()] == ["done", "done"]
+    assert "worker died: killed by signal SIGKILL" in (out / killed["id"] / "run.log").read_text()
+
+
+def test_a_point_past_its_timeout_is_stopped_and_a_retry_finishes_it(tmp_path):
+    out = tmp_path / "s"
+    assert sweep(*NAIVE, "--seeds", 6, "--out", out, "--timeout", 0.3) == EXIT_FAILED_POINTS
+    point = saved_points(out)[SEED_6]
+    assert point["status"] == "failed" and point["error"] == "timed out after 0.3 s"
+    assert "timed out after 0.3 s" in (out / SEED_6 / "run.log").read_text()
+    assert sweep(*NAIVE, "--seeds", 6, "--out", out, "--retry-failed") == 0
+    assert saved_points(out)[SEED_6]["status"] == "done" and runner.is_complete(out / SEED_6)
+
+
+def block_with_a_file(folder: Path) -> None:
+    folder.parent.mkdir(parents=True)
+    folder.write_text("in the way")
+
+
+def block_with_a_read_only_folder(folder: Path) -> None:
+    folder.mkdir(parents=True, mode=0o500)
+
+
+@pytest.mark.parametrize("block,message", [
+    (block_with_a_file, "is a file, not a directory"),
+    pytest.param(block_with_a_read_only_folder, "cannot be written", marks=pytest.mark.skipif(
+        os.geteuid() == 0, reason="root writes into read-only folders")),
+])
+def test_a_run_directory_that_cannot_be_made_fails_only_its_point(tmp_path, block, message):
+    grid = Grid(("navigation-v3",), ("naive",), (6,), common={"tasks": 1, "episodes": 2, "hidden": [8]})
+    index = fake_index(tmp_path, grid)  # naive and its reference
+    block(tmp_path / "navigation-v3" / "naive")
+    engine = LocalEngine()
+    try:
+        drive(index, engine, jobs=2)
+    finally:
+        engine.close()
+    points = saved_points(tmp_path)
+    assert points[SEED_6]["status"] == "failed" and message in points[SEED_6]["error"]
+    assert points["navigation-v3/reference/seed_6"]["status"] == "done"
+
+
+def test_retry_failed_starts_a_damaged_point_over_and_keeps_the_old_run(tmp_path, capsys):
+    out = tmp_path / "s"
+    args = [*NAIVE, "--seeds", 6, "--out", out]
+    assert sweep(*args) == 0
+    run_dir = out / SEED_6
+    for name in ("summary.json", "results.npz"):  # as if stopped while finishing
+        (run_dir / name).unlink()
+    damaged = run_dir / "checkpoint" / "task-2" / "arrays.npz"
+    damaged.write_bytes(damaged.read_bytes()[:-8])
+    assert sweep(*args) == EXIT_FAILED_POINTS  # a resume refuses the damaged checkpoint
+    assert "damaged" in saved_points(out)[SEED_6]["error"]
+    capsys.readouterr()
+    assert sweep(*args, "--retry-failed") == 0
+    aside = out / (SEED_6 + ".damaged-1")
+    said = [line for line in capsys.readouterr().err.splitlines() if "damaged" in line]
+    assert len(said) == 1 and f"moved to {aside}" in said[0] and "starts over from scratch" in said[0]
+    assert (aside / "checkpoint" / "task-2" / "arrays.npz").is_file()
+    assert runner.is_complete(run_dir) and saved_points(out)[SEED_6]["status"] == "done"
+
+
+def test_an_unreachable_ray_address_is_refused_at_once(capsys, tmp_path):
+    pytest.importorskip("ray")
+    started = time.monotonic()
+    code = sweep(*NAIVE, "--seeds", 6, "--engine", "ray", "--address", "127.0.0.1:1",
+                 "--out", tmp_path / "s")
+    err = capsys.readouterr().err
+    assert code == 2 and "--address 127.0.0.1:1: nothing answers there" in err, err
+    assert len(err.strip().splitlines()) == 1 and time.monotonic() - started < 10
+
+
 # --------------------------------------------------------------------------- bad input
 
 
@@ -203,6 +378,10 @@ def test_a_killed_sweep_resumes_to_the_uninterrupted_results(tmp_path, demos):
     (["--envs", "navigation-v3", "--methods", "naive", "--hidden", "0", "--out", "{tmp}/s"], "is not a positive integer"),
     (["--envs", "navigation-v3"], "--out DIR is required"),
     (["status", "{tmp}"], "holds no sweep"),
+    (["status"], "the following arguments are required: DIR"),
+    (["--envs", "navigation-v3", "--max-failures", "-1", "--out", "{tmp}/s"],
+     "is not a non-negative integer"),
+    (["--envs", "navigation-v3", "--timeout", "0", "--out", "{tmp}/s"], "is not a positive number"),
 ])
 def test_bad_sweep_input(capsys, tmp_path, args, message):
     code = sweep(*(a.format(tmp=tmp_path) for a in args))
@@ -221,19 +400,53 @@ def test_a_directory_holding_other_files_is_refused(capsys, tmp_path):
     assert code == 2 and "not a sweep" in capsys.readouterr().err
 
 
-def test_a_running_sweep_holds_its_directory(capsys, tmp_path, demos):
-    sleeper = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"])
+HOLD_THE_LOCK = """
+import sys, time
+from dgcrl_ref.config import RunError
+from dgcrl_ref.sweep.index import SweepLock
+time.sleep(max(0.0, float(sys.argv[2]) - time.time()))
+try:
+    with SweepLock(sys.argv[1]):
+        print("won", flush=True)
+        sys.stdin.read()  # holds the lock until the test closes stdin
+except RunError:
+    print("lost", flush=True)
+"""
+
+
+def lock_holder(sweep_dir: Path, at: float = 0.0) -> subprocess.Popen:
+    """A process that takes the sweep's lock at time ``at`` and says whether it won."""
+    return subprocess.Popen([sys.executable, "-c", HOLD_THE_LOCK, str(sweep_dir), str(at)],
+                            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+
+
+def test_a_running_sweep_holds_its_directory(tmp_path):
+    lock = tmp_path / "s" / "sweep.lock"
+    holder = lock_holder(tmp_path / "s")
     try:
-        (tmp_path / "s").mkdir()
-        (tmp_path / "s" / "sweep.lock").write_text(str(sleeper.pid))
-        with pytest.raises(Exception, match=f"another sweep \\(pid {sleeper.pid}\\)"):
+        assert holder.stdout.readline() == "won\n"
+        with pytest.raises(RunError, match=f"another sweep \\(pid {holder.pid}\\)"):
             with SweepLock(tmp_path / "s"):
                 pass
+        assert driver_alive(tmp_path / "s")
     finally:
-        sleeper.kill()
-        sleeper.wait()
-    with SweepLock(tmp_path / "s"):  # a dead driver's lock is taken over
-        assert (tmp_path / "s" / "sweep.lock").read_text().strip() == str(os.getpid())
+        holder.kill()
+        holder.wait()
+    assert lock.read_text().strip() == str(holder.pid) and not driver_alive(tmp_path / "s")
+    with SweepLock(tmp_path / "s"):  # a dead driver's stale lock file is taken over
+        assert lock.read_text().strip() == str(os.getpid())
+    assert not driver_alive(tmp_path / "s")
+
+
+def test_of_two_drivers_started_at_once_exactly_one_wins(tmp_path):
+    at = time.time() + 2.0  # both have imported dgcrl_ref by then
+    racers = [lock_holder(tmp_path / "s", at) for _ in range(2)]
+    try:
+        said = sorted(racer.stdout.readline().strip() for racer in racers)
+    finally:
+        for racer in racers:
+            racer.communicate(timeout=60)
+    assert said == ["lost", "won"]
 
 
 def test_a_fraction_variant_applies_to_the_common_set():
@@ -257,3 +470,18 @@ def test_the_report_of_a_partly_finished_sweep_lists_what_is_missing(local_sweep
     # --seeds: only the points of those seeds count
     assert report.main([str(partial), "--reps", "20", "--seeds", "6"]) == 0
     assert "have no run here yet" not in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("argv,set_name", [
+    (["main-navigation"], "paper-level"),
+    (["ablation-reset", "sensitivity-demos", "curriculum"], "paper-level"),
+    (["main-navigation", "--demos", "default"], None),
+])
+def test_campaigns_start_from_the_paper_level_set_unless_told(tmp_path, argv, set_name):
+    """The published tables use the paper-level sets, so the campaigns that regenerate them do."""
+    args = sweep_cli._parser().parse_args([*argv, "--envs", "navigation-v1", "--seeds", "6",
+                                           "--out", str(tmp_path)])
+    for point in sweep_cli.points_of(sweep_cli.grids(args)):
+        settings = point.settings(tmp_path)
+        if point.method in ("dgcrl", "itr"):
+            assert settings.get("demos") == set_name, point.id

@@ -7,7 +7,7 @@ by ``dt``. Each class's docstring has Gymnasium's sections. The authors' code ra
 bodies (Ant 111, HalfCheetah 20 observations): its policies and demonstrations do not carry over.
 
 MuJoCo is optional: this module imports without it (task sampling works), and making an
-environment then raises an ImportError that says to ``pip install 'dgcrl-ref[mujoco]'``.
+environment then raises an ImportError that says to ``pip install -c lock.txt -e '.[mujoco]'``.
 """
 from __future__ import annotations
 
@@ -31,7 +31,7 @@ except (ImportError, DependencyNotInstalled) as _err:  # Gymnasium raises the la
 else:
     _MUJOCO_IMPORT_ERROR = None
 
-INSTALL_HINT = "MuJoCo is not installed: run pip install 'dgcrl-ref[mujoco]'"
+INSTALL_HINT = "MuJoCo is not installed: run pip install -c lock.txt -e '.[mujoco]'"
 
 SETTOTALMASS_WARNING = r"compiler attribute 'settotalmass' is deprecated"
 """Start of the message MuJoCo (4.0.1 here) prints when it compiles Gymnasium's half_cheetah.xml,

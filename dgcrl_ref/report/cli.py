@@ -130,7 +130,7 @@ def _write(args, table: str, runs: list[Run], plots: bool) -> None:
     if _plot_base(args) is None:
         print("note: no --out or --plot-dir given, plots not written", file=sys.stderr)
     elif not plots:
-        print("note: matplotlib is not installed, plots skipped (pip install 'dgcrl-ref[plot]')",
+        print("note: matplotlib is not installed, plots skipped (pip install -c lock.txt -e '.[plot]')",
               file=sys.stderr)
     else:
         written = plot_returns(runs, _plot_base(args), reps=args.reps, seed=args.seed)

@@ -61,6 +61,8 @@ class Traced:
     """(k,) r_thr right after guide selection."""
     sizes: np.ndarray
     """(k,) repository size after each task."""
+    added: np.ndarray
+    """(k,) demonstrations each task added (the first task's: its size less the initial set's)."""
     p_final: np.ndarray | None
     """(N,) p_i(T) (None: unfinished)."""
 
@@ -106,7 +108,7 @@ def load_traced(run: Run) -> Traced:
     sizes = _initial_size(run, repository, int(added.sum())) + np.cumsum(added)
     return Traced(run, part["learning_curves"], part["horizons"], part["thresholds"],
                   part["rolled_back"].astype(bool), part["initial_thresholds"], sizes,
-                  got.get("p_final"))
+                  added.astype(int), got.get("p_final"))
 
 
 def load_traced_runs(paths, seeds: tuple[int, ...] = ()) -> list[Traced]:
@@ -155,7 +157,7 @@ def worst_tasks(group: list[Traced]) -> list[dict]:
                      "p_final_range": [float(p[:, i].min()), float(p[:, i].max())],
                      "guide_return": float(np.mean([t.g[i] for t in done])),
                      "last_horizon": float(np.mean([t.h[i, -1] for t in done])),
-                     "added": float(np.mean([np.diff(np.r_[0, t.sizes])[i] for t in done]))})
+                     "added": float(np.mean([t.added[i] for t in done]))})
     return rows
 
 
@@ -168,6 +170,11 @@ def _groups(traced: list[Traced]) -> dict[tuple, list[Traced]]:
 
 def _num(x, digits=2) -> str:
     return "" if x is None else f"{x:.{digits}f}"
+
+
+def _count(x: float) -> str:
+    """A count, or a mean of counts over seeds: an integer when it is one (85, not 85.0)."""
+    return f"{x:.0f}" if float(x).is_integer() else f"{x:.1f}"
 
 
 def markdown(traced: list[Traced]) -> str:
@@ -189,7 +196,7 @@ def markdown(traced: list[Traced]) -> str:
                       "demonstrations added |", "|---:|---:|---|---:|---:|---:|"]
             lines += [f"| {r['task']} | {r['p_final']:.2f} | [{r['p_final_range'][0]:.2f}, "
                       f"{r['p_final_range'][1]:.2f}] | {r['guide_return']:.2f} | "
-                      f"{r['last_horizon']:.1f} | {r['added']:.1f} |" for r in rows]
+                      f"{r['last_horizon']:.1f} | {_count(r['added'])} |" for r in rows]
     return "\n".join(lines) + "\n"
 
 
@@ -201,6 +208,7 @@ def plot(traced: list[Traced], base: Path, *, reps: int, seed: int) -> list[Path
     d_j over episodes; lines per run label, IQM over seeds with a 95% bootstrap band, over the
     tasks every run of the line finished."""
     from matplotlib.figure import Figure
+    from matplotlib.ticker import MaxNLocator
 
     grouped = _groups(traced)
     envs = sorted({env for env, _ in grouped})
@@ -218,6 +226,7 @@ def plot(traced: list[Traced], base: Path, *, reps: int, seed: int) -> list[Path
                            {label: line_name(label, len(group), done)})
                 ax.set(title=env, xlabel=xlabel, ylabel=ylabel)
         axes[row, 0].legend(fontsize="x-small")
+        axes[row, 1].yaxis.set_major_locator(MaxNLocator(integer=True))  # sizes are counts
     return save_figure(fig, base)
 
 

@@ -74,6 +74,11 @@ def _check_root(root: Path) -> None:
                           "holding run directories)")
 
 
+DAMAGED = ".damaged-"
+"""A sweep sets a run with a damaged checkpoint aside as ``<run>.damaged-<n>`` (kept for a look,
+never a result): discovery does not enter such folders."""
+
+
 def _is_run(folder: Path, files: list[str]) -> bool:
     return "config.json" in files and (
         "results.npz" in files or (folder / "checkpoint" / LATEST).is_file())
@@ -86,7 +91,8 @@ def find_run_dirs(paths) -> list[Path]:
     for raw in paths:
         root = Path(raw)
         _check_root(root)
-        for folder, _, files in os.walk(root):
+        for folder, subfolders, files in os.walk(root):
+            subfolders[:] = [name for name in subfolders if DAMAGED not in name]
             if _is_run(Path(folder), files):
                 found.add(Path(folder).resolve())
     if not found:

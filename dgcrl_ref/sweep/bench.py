@@ -5,8 +5,9 @@ Two measurements, each one fresh sweep per engine setting, in one invocation:
 1. throughput: a fixed grid (navigation-v3, dgcrl, ``--points`` seeds, 2 tasks x 10 episodes,
    the paper's networks) with ``--jobs 1`` and with ``--jobs <cores>``; episodes per second
    and their ratio (issue #12's target on 2 cores: >= 1.8);
-2. overhead per point: many near-empty points (1 task x 1 episode, hidden 8) on the local pool
-   and on a local Ray cluster at ``--jobs <cores>``: wall time per point.
+2. overhead per point: many near-empty points (1 task x 1 episode, hidden 8) on the local
+   engine (a spawned process per point) and on a local Ray cluster at ``--jobs <cores>``: wall
+   time per point.
 """
 from __future__ import annotations
 
@@ -17,7 +18,8 @@ import tempfile
 import time
 from pathlib import Path
 
-THROUGHPUT = ["--envs", "navigation-v3", "--methods", "dgcrl", "--tasks", "2", "--episodes", "10"]
+THROUGHPUT = ["--envs", "navigation-v3", "--methods", "dgcrl", "--no-reference", "--tasks", "2",
+              "--episodes", "10"]
 OVERHEAD = ["--envs", "navigation-v3", "--methods", "naive", "--no-reference", "--tasks", "1",
             "--episodes", "1", "--hidden", "8"]
 SEEDS = (6, 14, 20, 202, 405, 7, 8, 9, 10, 11, 12, 13, 15, 16, 17, 18)
@@ -47,7 +49,7 @@ def main(points: int = 4, overhead_points: int = 16, ray: bool = True) -> int:
         small = SEEDS[:overhead_points]
         local = _timed_sweep(OVERHEAD, small, cores, "local", root)
         print(f"overhead, {overhead_points} near-empty points at --jobs {cores}:")
-        print(f"  local pool  {local:7.2f} s  {local / overhead_points * 1000:7.1f} ms per point")
+        print(f"  local       {local:7.2f} s  {local / overhead_points * 1000:7.1f} ms per point")
         if ray:
             try:
                 import ray as _  # noqa: F401  (optional extra)
@@ -56,6 +58,6 @@ def main(points: int = 4, overhead_points: int = 16, ray: bool = True) -> int:
                 return 0
             remote = _timed_sweep(OVERHEAD, small, cores, "ray", root)
             print(f"  ray (local) {remote:7.2f} s  {remote / overhead_points * 1000:7.1f} ms per point "
-                  f"({(remote - local) / overhead_points * 1000:+.1f} ms against the pool, "
+                  f"({(remote - local) / overhead_points * 1000:+.1f} ms against local, "
                   "Ray's start included)")
     return 0

@@ -4,15 +4,20 @@
         [--reset ...] [--demos ...] [--curriculum ...] [--beta ...] [--noise ...]
         [--tasks N] [--episodes E] [--hidden ...] [--backend B] [--device D]
         --out DIR [--jobs N] [--engine local|ray] [--address ADDR] [--dry-run] [--retry-failed]
+        [--max-failures N] [--timeout SECONDS]
     python -m dgcrl_ref sweep status DIR
 
 Every point is an ordinary run directory under DIR (``DIR/<env>/<method[+variant]>/seed_<s>``),
-with ``DIR/sweep.json`` as the index. Running the same command again skips finished points,
-resumes interrupted ones from their checkpoints and retries failed ones only with
-``--retry-failed``; exit codes as every command's (dgcrl_ref.errors).
+with ``DIR/sweep.json`` as the index. A point that fails (its worker killed, its time up, an
+error) fails alone, and runs again from its checkpoint up to ``--max-failures`` times. Running
+the same command again skips finished points, resumes interrupted ones from their checkpoints
+and retries failed ones only with ``--retry-failed`` (from scratch where the checkpoint is
+damaged, the old run moved aside). Exit codes as every command's (dgcrl_ref.errors), and 3 when
+points failed or were skipped.
 """
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import sys
@@ -21,20 +26,31 @@ from pathlib import Path
 from dgcrl_ref import commandline
 from dgcrl_ref.config import METHODS, RunError
 from dgcrl_ref.curriculum import CURRICULA, RESETS
-from dgcrl_ref.errors import EXIT_BUG, EXIT_INTERRUPTED, EXIT_OK
+from dgcrl_ref.errors import EXIT_FAILED_POINTS, EXIT_INTERRUPTED, EXIT_OK
 from dgcrl_ref.presets import PRESETS
 from dgcrl_ref.schedule import BETA_SCHEDULES, NOISE_SCHEDULES
 from dgcrl_ref.sweep import cost
 from dgcrl_ref.sweep.display import Display, status_text
 from dgcrl_ref.sweep.drive import drive
 from dgcrl_ref.sweep.engines import make_engine
-from dgcrl_ref.sweep.index import SweepIndex, SweepLock, open_index
+from dgcrl_ref.sweep.index import SweepIndex, SweepLock, check_sweep_dir, open_index, set_aside_damaged
 from dgcrl_ref.sweep.points import CAMPAIGNS, Grid, Point, check, expand
 
 PROG = "python -m dgcrl_ref sweep"
 VARIANT_FLAGS = {"reset": "reset", "demos": "demos", "curriculum": "curriculum",
                  "beta": "beta_schedule", "noise": "noise_schedule"}
 """Sweep flag -> the setting whose values it sweeps."""
+
+
+def _count(text: str) -> int:
+    """A non-negative integer (``--max-failures 0``: no retry)."""
+    try:
+        value = int(text)
+    except ValueError:
+        value = -1
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a non-negative integer")
+    return value
 
 
 def _parser() -> commandline.ArgumentParser:
@@ -62,10 +78,17 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--jobs", type=commandline.positive_int, default=os.cpu_count() or 1,
                    help="points at a time (default: the number of cores)")
     p.add_argument("--engine", choices=["local", "ray"], default="local",
-                   help="local: a process pool (default); ray: Ray tasks (the ray extra)")
+                   help="local: a process per point on this machine (default); "
+                        "ray: Ray tasks (the ray extra)")
     p.add_argument("--address", help="Ray cluster address (default: start a local Ray)")
     p.add_argument("--dry-run", action="store_true", help="list the points and their estimated cost, run nothing")
-    p.add_argument("--retry-failed", action="store_true", help="run failed and skipped points again")
+    p.add_argument("--retry-failed", action="store_true",
+                   help="run failed and skipped points again (one whose checkpoint is damaged "
+                        "starts over, its old run moved to RUN_DIR.damaged-N)")
+    p.add_argument("--max-failures", type=_count, default=0, metavar="N",
+                   help="run a failed point again, from its checkpoint, up to N more times (default 0)")
+    p.add_argument("--timeout", type=commandline.positive_float, metavar="SECONDS",
+                   help="stop a point running longer than this, as failed (default: no limit)")
     p.add_argument("--quiet", action="store_true", help="no progress display")
     return p
 
@@ -92,7 +115,7 @@ def grids(args) -> list[Grid]:
     if not args.campaigns and not args.envs:
         raise RunError("name a campaign or give --envs (and --methods, --seeds)")
     return [Grid(tuple(args.envs or base.envs), tuple(args.methods or base.methods),
-                 tuple(args.seeds or base.seeds), {**base.variants, **variants}, common,
+                 tuple(args.seeds or base.seeds), {**base.variants, **variants}, {**base.common, **common},
                  base.with_reference and not args.no_reference) for base in bases]
 
 
@@ -125,12 +148,18 @@ def _dry_run(points: list[Point]) -> int:
     return 0
 
 
+def _status(argv: list[str]) -> int:
+    """``sweep status DIR``."""
+    p = commandline.ArgumentParser(prog=f"{PROG} status", description="What a sweep has done and "
+                                   "has left, read from its files (its driver may be running elsewhere).")
+    p.add_argument("dir", type=Path, metavar="DIR", help="the sweep directory (--out of the sweep)")
+    print(status_text(SweepIndex.load(p.parse_args(argv).dir)), end="")
+    return EXIT_OK
+
+
 def _run(argv: list[str]) -> int:
     if argv[:1] == ["status"]:
-        if len(argv) != 2:
-            raise RunError("usage: python -m dgcrl_ref sweep status DIR")
-        print(status_text(SweepIndex.load(Path(argv[1]))), end="")
-        return 0
+        return _status(argv[1:])
     args = _parser().parse_args(argv)
     chosen = grids(args)
     points = points_of(chosen)
@@ -139,11 +168,15 @@ def _run(argv: list[str]) -> int:
     if args.out is None:
         raise RunError("--out DIR is required: the sweep directory")
     check(points, args.out)
-    index = open_index(args.out, _definition(args, chosen), points, args.retry_failed)
+    check_sweep_dir(args.out)  # before sweep.lock is made in a directory that is not a sweep's
     with SweepLock(args.out):
+        index = open_index(args.out, _definition(args, chosen), points)
+        for line in set_aside_damaged(index, index.refresh_from_runs(args.retry_failed)):
+            print(f"{PROG}: {line}", file=sys.stderr)
         engine = make_engine(args.engine, args.jobs, args.address, gpu=args.device == "cuda")
         try:
-            counts = drive(index, engine, args.jobs, Display(index, args.jobs, enabled=not args.quiet))
+            counts = drive(index, engine, args.jobs, Display(index, args.jobs, enabled=not args.quiet),
+                           max_failures=args.max_failures, timeout=args.timeout)
         except KeyboardInterrupt:
             print(f"\n{PROG}: interrupted; finished points are kept and running ones resume from "
                   "their checkpoints: run the same command again to go on", file=sys.stderr)
@@ -153,7 +186,7 @@ def _run(argv: list[str]) -> int:
     print(f"sweep {args.out}: {counts['done']} done, {counts['failed']} failed, "
           f"{counts['skipped']} skipped" + (" (see each failed point's run.log; "
                                             "--retry-failed runs them again)" if counts["failed"] else ""))
-    return EXIT_OK if counts["failed"] == counts["skipped"] == 0 else EXIT_BUG
+    return EXIT_OK if counts["failed"] == counts["skipped"] == 0 else EXIT_FAILED_POINTS
 
 
 def main(argv: list[str]) -> int:

@@ -93,15 +93,24 @@ class Display:
         self.stream.write("\r" + line[:200].ljust(200))
         self.stream.flush()
 
-    def finished(self, point, result: dict) -> None:
+    def finished(self, point, result: dict, attempt: int, retrying: bool) -> None:
+        """One line for the end of a point's ``attempt`` (``retrying``: it failed and runs again)."""
         if not self.enabled:
             return
         prefix = "\r" + " " * 200 + "\r" if self.tty else ""
         text = f"{point.id}: {result['status']} in {result['wall_time_s']:.0f} s"
         if result["error"]:
             text += f" ({result['error']}; see {point.id}/run.log)"
+        if retrying:
+            text += f"; retrying from its checkpoint (attempt {attempt + 1})"
         self.stream.write(prefix + text + "\n")
         self.stream.flush()
+
+
+def attempts_text(index: SweepIndex, point) -> str:
+    """The text ", N attempts" for a point started more than once (interrupted, failed, retried)."""
+    attempts = index.attempts[point.id]
+    return f", {attempts} attempts" if attempts > 1 else ""
 
 
 def status_text(index: SweepIndex) -> str:
@@ -119,8 +128,9 @@ def status_text(index: SweepIndex) -> str:
         status = index.status[point.id]
         detail = {"running": lambda: progress.describe(point).split(": ", 1)[1],
                   "stopped": lambda: progress.describe(point).split(": ", 1)[1] + ", resumes from its checkpoint",
-                  "done": lambda: f"{index.wall_time[point.id] or 0:.0f} s",
-                  "failed": lambda: index.error[point.id], "skipped": lambda: index.error[point.id],
+                  "done": lambda: f"{index.wall_time[point.id] or 0:.0f} s" + attempts_text(index, point),
+                  "failed": lambda: f"{index.error[point.id]}" + attempts_text(index, point),
+                  "skipped": lambda: index.error[point.id],
                   "pending": lambda: f"{progress.fraction(point):.0%} done before"}[status]()
         lines.append(f"  {status:8s} {point.id}  {detail}")
     return "\n".join(lines) + "\n"

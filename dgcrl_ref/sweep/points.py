@@ -40,23 +40,27 @@ class Grid:
     """Add the reference point of every env and seed that has a learning method."""
 
 
+PAPER_SET = {"demos": "paper-level"}
+"""The initial set of every campaign: the shipped set whose ITR AP is closest to the paper's
+(results/README.md, "Initial demonstration sets"); ``--demos default`` or a directory replaces it."""
+
 CAMPAIGNS: dict[str, tuple[str, Grid]] = {
     "main-navigation": ("the paper's main table on navigation: 5 methods x 5 seeds",
-                        Grid(NAVIGATION, METHODS, PAPER_SEEDS)),
+                        Grid(NAVIGATION, METHODS, PAPER_SEEDS, common=PAPER_SET)),
     "main-mujoco": ("the paper's main table on MuJoCo: 5 methods x 5 seeds",
-                    Grid(MUJOCO, METHODS, PAPER_SEEDS)),
+                    Grid(MUJOCO, METHODS, PAPER_SEEDS, common=PAPER_SET)),
     "ablation-reset": ("'Impact of Resetting Strategies': dgcrl resetting the actor or the critic only "
                        "(the 'both' column is main's dgcrl)",
                        Grid(NAVIGATION, ("dgcrl",), PAPER_SEEDS, {"reset": ("actor", "critic")},
-                            with_reference=False)),
+                            PAPER_SET, with_reference=False)),
     "sensitivity-demos": ("'Sensitivity Analysis': dgcrl with 20% and 60% of the initial set "
                           "(100% is main's dgcrl)",
                           Grid(NAVIGATION, ("dgcrl",), PAPER_SEEDS, {"demos": (0.2, 0.6)},
-                               with_reference=False)),
+                               PAPER_SET, with_reference=False)),
     "curriculum": ("the two readings of Algorithm 1: dgcrl with --curriculum paper "
                    "(released-code is main's dgcrl)",
                    Grid(NAVIGATION, ("dgcrl",), PAPER_SEEDS, {"curriculum": ("paper",)},
-                        with_reference=False)),
+                        PAPER_SET, with_reference=False)),
 }
 """Named campaigns: a description and the grid that regenerates one of the paper's tables."""
 

@@ -1,10 +1,26 @@
-"""Shared helpers for the hopper analysis (imports dgcrl_ref from the frozen checkout)."""
+"""Shared helpers for the hopper analysis (imports dgcrl_ref from the frozen checkout).
+
+Paths, both relative to the repository root unless given absolute (report.md, "Code"):
+HOPPER_ANALYSIS_SRC, the folder holding the package dgcrl_ref of commit ff35b4b (default
+runs/hopper-analysis/src, made by ``git archive ff35b4b dgcrl_ref | tar -x -C
+runs/hopper-analysis/src``), and HOPPER_ANALYSIS_OUT, where the scripts write (default
+runs/hopper-analysis/out; the outputs of the report are in out/ beside this file).
+"""
 import os, sys, time
-sys.path.insert(0, "/tmp/hopper_analysis/src")
+from pathlib import Path
+
+REPO = Path(__file__).resolve().parents[3]
+SRC = REPO / os.environ.get("HOPPER_ANALYSIS_SRC", "runs/hopper-analysis/src")
+OUT = str(REPO / os.environ.get("HOPPER_ANALYSIS_OUT", "runs/hopper-analysis/out"))
+if not (SRC / "dgcrl_ref" / "__init__.py").is_file():
+    sys.exit(f"{SRC}: no dgcrl_ref of commit ff35b4b; from the repository root: mkdir -p {SRC} && "
+             f"git archive ff35b4b dgcrl_ref | tar -x -C {SRC}")
+os.makedirs(OUT, exist_ok=True)
+sys.path.insert(0, str(SRC))
 import numpy as np
 import gymnasium as gym
 import dgcrl_ref
-assert dgcrl_ref.__file__.startswith("/tmp/hopper_analysis/src"), dgcrl_ref.__file__
+assert Path(dgcrl_ref.__file__).resolve().is_relative_to(SRC.resolve()), dgcrl_ref.__file__
 from dgcrl_ref.presets import PRESETS, EVALUATION_TASK_SEED, DEFAULT_TASK_SEED
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import zero_policy
@@ -12,7 +28,6 @@ from dgcrl_ref.runner import shipped_demos_dir
 
 PRESET = PRESETS["hopper"]
 H = 100
-OUT = "/tmp/hopper_analysis/out"
 
 
 def eval_tasks():

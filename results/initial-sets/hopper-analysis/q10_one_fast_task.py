@@ -4,10 +4,12 @@ learner, buffer, noise, batch and update schedule); after every episode the nois
 evaluation rollout's length and mean velocity error (from r_t = 1 - 4 |v_x - v_g|).
 
 Run from the repository root with the project installed (current main, not the ff35b4b
-worktree of q1-q9): python results/initial-sets/hopper-analysis/q10_one_fast_task.py [E]
-Writes out/q10.json beside this file.
+checkout of q1-q9): python results/initial-sets/hopper-analysis/q10_one_fast_task.py [E]
+Writes q10.json to HOPPER_ANALYSIS_OUT (relative to the repository root unless absolute;
+default runs/hopper-analysis/out, as common.py); the report's copy is out/q10.json beside this file.
 """
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -50,7 +52,8 @@ summary = {"v_g": V_G, "episodes": E, "train_steps": steps, "wall_s": round(time
            "best_return": max(r["return"] for r in rows),
            "full_length_rollouts": len(full),
            "best_full_length": max(full, key=lambda r: r["return"]) if full else None}
-out = Path(__file__).with_name("out") / "q10.json"
-out.parent.mkdir(exist_ok=True)
+out = (Path(__file__).resolve().parents[3]
+       / os.environ.get("HOPPER_ANALYSIS_OUT", "runs/hopper-analysis/out") / "q10.json")
+out.parent.mkdir(parents=True, exist_ok=True)
 out.write_text(json.dumps({"summary": summary, "rows": rows}, indent=1) + "\n")
 print(json.dumps(summary))

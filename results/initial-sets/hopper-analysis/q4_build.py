@@ -1,6 +1,7 @@
 """Q4: build a hopper initial set with E episodes x K default tasks, time it, measure its ITR AP.
 
-usage: python q4_build.py E K   -> out/sets/E{E}_K{K}/ (repository) and out/q4_E{E}_K{K}.json
+usage: python q4_build.py E K   -> OUT/sets/E{E}_K{K}/ (repository) and OUT/q4_E{E}_K{K}.json
+(OUT: common.py's output folder, default runs/hopper-analysis/out)
 """
 import sys, time, json
 import numpy as np

@@ -1,8 +1,10 @@
 """Summary figure: ITR AP of every built set vs its build time, and vs K (from q4/q5/q7 json)."""
-import json
+import json, os
+from pathlib import Path
 import matplotlib; matplotlib.use("Agg")
 import matplotlib.pyplot as plt
-OUT = "/tmp/hopper_analysis/out"
+# the folder q4, q5 and q7 wrote to, as common.py names it (default runs/hopper-analysis/out)
+OUT = str(Path(__file__).resolve().parents[3] / os.environ.get("HOPPER_ANALYSIS_OUT", "runs/hopper-analysis/out"))
 q5 = json.load(open(f"{OUT}/q5.json")); q7 = json.load(open(f"{OUT}/q7.json"))
 fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
 for name in ("E10_K50", "E30_K50", "E100_K10", "E100_K30", "E300_K5"):
