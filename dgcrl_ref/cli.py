@@ -55,12 +55,14 @@ def run_parser() -> ArgumentParser:
                         "(0,1] of the 'default' set; for etr: the DGCRL run directory whose grown "
                         "repository to execute")
     p.add_argument("--beta", dest="beta_schedule", choices=BETA_SCHEDULES,
-                   help="rollback threshold schedule: paper (1.3/0.7 to 1 at 75%%) or fixed (1.2, "
-                        f"released navigation code); default {DEFAULTS['beta_schedule']}")
+                   help="rollback threshold schedule: paper (the paper's text: 1.3/0.7 to 1 at "
+                        "75%%), fixed (1.2, released navigation code) or one (beta = 1: with "
+                        "--curriculum paper, Algorithm 1's line 11 as printed); default "
+                        f"{DEFAULTS['beta_schedule']}")
     p.add_argument("--curriculum", choices=CURRICULA,
                    help="reading of Algorithm 1: released-code (two tests, the guide replaced by "
-                        "better rollouts) or paper (as printed: one test r > beta r_thr, h from H, the "
-                        f"guide fixed per task); default {DEFAULTS['curriculum']}; SPEC.md section 3")
+                        "better rollouts) or paper (Algorithm 1 with the text's beta: one test r > beta r_thr, h "
+                        "from H, the guide fixed per task; add --beta one for the printed r > r_thr); default {DEFAULTS['curriculum']}; SPEC.md section 3")
     p.add_argument("--noise", dest="noise_schedule", choices=NOISE_SCHEDULES,
                    help="exploration noise: constant (table A.1) or schedule (0.08 to 0.01); "
                         f"default {DEFAULTS['noise_schedule']}")

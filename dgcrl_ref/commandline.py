@@ -39,6 +39,14 @@ def positive_int(text: str) -> int:
     return value
 
 
+def non_negative_int(text: str) -> int:
+    """An integer >= 0 (a rollback step Delta_h)."""
+    value = _integer(text, "a non-negative integer")
+    if value < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a non-negative integer")
+    return value
+
+
 def seed(text: str) -> int:
     """A run seed: an integer >= 0 (numpy.random.SeedSequence takes no negative entropy)."""
     value = _integer(text, "a seed (a non-negative integer)")

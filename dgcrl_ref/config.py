@@ -83,7 +83,7 @@ class RunConfig:
     reset: str
     """Learner reset at each task: both / actor / critic / none (SPEC.md section 3)."""
     beta_schedule: str
-    """Rollback factor beta_t: "paper" (1.3 / 0.7 to 1 at 75%) or "fixed" (1.2)."""
+    """Rollback factor beta_t: "paper" (1.3 / 0.7 to 1 at 75%), "fixed" (1.2) or "one" (1)."""
     noise_schedule: str
     """Exploration noise: "constant" (table A.1) or "schedule" (0.08 to 0.01)."""
     exploration_noise: float

@@ -9,6 +9,10 @@ array. SPEC.md section 6 has the recipe.
 
     python -m dgcrl_ref.crosscheck record stream.npz [--updates 200] [--preset navigation]
     python -m dgcrl_ref.crosscheck replay stream.npz --backend torch
+    python -m dgcrl_ref.crosscheck curriculum progress.csv --curriculum released-code --delta-h 5
+
+``curriculum`` checks another implementation's curriculum decisions instead
+(:mod:`dgcrl_ref.curriculum_check`): exit 0 when they agree with ours, 1 when they differ.
 """
 from __future__ import annotations
 
@@ -130,6 +134,13 @@ def _parser() -> commandline.ArgumentParser:
                      help="hidden widths of the networks (default 400 300, table A.1)")
     rec.add_argument("--seed", type=commandline.seed, default=0,
                      help="seed of the initial parameters and of the stream (default 0)")
+    cur = sub.add_parser("curriculum", help="replay our curriculum's rules on another "
+                         "implementation's per-episode trace (SPEC.md section 6)")
+    cur.add_argument("trace", type=Path, help="a CSV trace in progress.csv's columns")
+    cur.add_argument("--curriculum", required=True, choices=["released-code", "paper"],
+                     help="the reading of Algorithm 1 whose rules to replay")
+    cur.add_argument("--delta-h", type=commandline.non_negative_int, required=True,
+                     help="Delta_h, the rollback step of the run that wrote the trace (table A.1)")
     rep = sub.add_parser("replay", help="replay a stream file on an installed backend")
     rep.add_argument("path", type=Path, help="a stream file written by record")
     rep.add_argument("--backend", default="torch", help="the learner backend to check (default torch)")
@@ -167,9 +178,22 @@ def _replay(args) -> int:
     return 0
 
 
+def _curriculum(args) -> int:
+    """Exit 0 when the trace's decisions are ours, 1 (naming the first row that differs, and
+    why) when they are not; a malformed trace is bad input (2)."""
+    from dgcrl_ref.curriculum_check import check
+
+    difference = check(args.trace, args.curriculum, args.delta_h)
+    if difference is None:
+        print(f"{args.trace}: every decision agrees with --curriculum {args.curriculum}")
+        return 0
+    print(f"{args.trace}: first difference from --curriculum {args.curriculum} at {difference}")
+    return 1
+
+
 def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
-    return _record(args) if args.command == "record" else _replay(args)
+    return {"record": _record, "replay": _replay, "curriculum": _curriculum}[args.command](args)
 
 
 def main(argv: list[str] | None = None) -> int:

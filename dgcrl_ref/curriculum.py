@@ -8,7 +8,8 @@ carry these numbers. Two readings of lines 5-13 (SPEC.md section 3, "Two reading
 - ``released-code`` (default): h starts at the guide's length; two tests, the beta-softened
   rollback test r >= beta_t r_thr (h <- max(h - Delta_h, 0)) and the strict test r > r_thr for
   adding, which also makes the rollout the guide and its return r_thr.
-- ``paper``: Algorithm 1 as printed, with the paper's text on beta: h starts at H; one test
+- ``paper``: Algorithm 1 with the paper's text on beta (the printed line 11 has none; ``beta_schedule
+  "one"`` gives it as printed): h starts at H; one test
   r > beta_t r_thr guards adding the rollout and then h <- max(h - Delta_h, 0); the guide and
   r_thr stay fixed for the task.
 
@@ -51,7 +52,7 @@ class CurriculumConfig:
     noise_schedule: str = "constant"
     """"constant" (table A.1) or "schedule" (0.08 to 0.01, released navigation code)."""
     beta_schedule: str = "paper"
-    """"paper" (1.3 / 0.7 to 1 at 75%) or "fixed" (1.2, released navigation code)."""
+    """"paper" (1.3 / 0.7 to 1 at 75%), "fixed" (1.2, released navigation code) or "one"."""
     reset: str = "both"
     """Learner reset at each new task: "both" (paper), "actor", "critic" or "none"."""
     use_demonstrations: bool = True

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
-BETA_SCHEDULES = ("paper", "fixed")
+BETA_SCHEDULES = ("paper", "fixed", "one")
 NOISE_SCHEDULES = ("constant", "schedule")
 
 BETA_START_NEGATIVE = 1.3
@@ -18,6 +18,9 @@ BETA_RAMP_FRACTION = 0.75
 """beta reaches 1 at 75% of the task's episodes (released MuJoCo code)."""
 BETA_FIXED = 1.2
 """The released navigation code's constant beta (option ``beta_schedule="fixed"``)."""
+BETA_ONE = 1.0
+"""No softening (option ``beta_schedule="one"``): with ``--curriculum paper``, line 11 exactly as
+Algorithm 1 prints it, r > r_thr (the printed algorithm has no beta; beta comes from the text)."""
 NOISE_SCHEDULE_START = 0.08
 NOISE_SCHEDULE_END = 0.01
 """Exploration-noise schedule of the released navigation code: 0.08 down to 0.01 over a task."""
@@ -28,10 +31,12 @@ def beta(episode: int, episodes: int, threshold: float, schedule: str = "paper")
 
     ``paper``: beta_t = beta_0 + (1 - beta_0) min(t / (0.75 E), 1) with beta_0 = 1.3 if
     r_thr < 0, 0.7 if r_thr > 0 (and 1 if r_thr = 0), t the 0-based episode index, E the
-    task's episodes. ``fixed``: beta_t = 1.2.
+    task's episodes. ``fixed``: beta_t = 1.2. ``one``: beta_t = 1.
     """
     if schedule == "fixed":
         return BETA_FIXED
+    if schedule == "one":
+        return BETA_ONE
     if schedule != "paper":
         raise ValueError(f"unknown beta schedule {schedule!r}; choose from {BETA_SCHEDULES}")
     if threshold < 0:

@@ -209,3 +209,65 @@ def test_the_trace_replays_every_decision(seed, curriculum, delta_h):
     if curriculum == "paper":  # the guide and r_thr stay fixed for the task
         assert len(set(t["guide_index"])) == 1 and len(set(t["thresholds"])) == 1
     assert len(repo) == 4 + t["added"].sum()
+
+
+def expected_decision(curriculum, r, r_thr, h, beta_t, delta_h, length):
+    """Each reading's rules written out again from SPEC.md section 3's table, without
+    dgcrl_ref.schedule: (rolled back, added, next h, next r_thr)."""
+    if curriculum == "paper":  # one test r > beta_t r_thr: add, then h <- max(h - Delta_h, 0)
+        passed = r > beta_t * r_thr
+        return passed, passed, max(h - delta_h, 0) if passed else h, r_thr
+    rolled = r >= beta_t * r_thr  # released-code: rollback test, then the strict adding test
+    h_next = max(h - delta_h, 0) if rolled else h
+    if r > r_thr:
+        return rolled, True, min(h_next, length), r
+    return rolled, False, h_next, r_thr
+
+
+@settings(max_examples=25)
+@given(st.integers(0, 10**6), st.sampled_from(["released-code", "paper"]), st.integers(0, 4),
+       st.sampled_from(["paper", "fixed", "one"]))
+def test_an_independent_replay_of_the_trace_agrees(seed, curriculum, delta_h, beta_schedule):
+    """Every h, rollback and addition in one task's trace follows from its evaluation returns
+    by the rules above; the curve is the evaluation rollout's return, recomputed from the actions
+    the environment saw (not the training rollout's)."""
+    rng = np.random.default_rng(seed)
+    env = make_point_env(HORIZON)
+    env.unwrapped.set_task(rng.uniform(-1, 1, 2))
+    repo = random_repository(rng, 4)
+    config = CurriculumConfig(episodes=8, delta_h=delta_h, batch_size=8, exploration_noise=0.3,
+                              beta_schedule=beta_schedule, curriculum=curriculum)
+    env.unwrapped.episodes.clear()
+    record = learn_task(0, env, LinearLearner(2, 2, 1.0, rng=np.random.default_rng(seed)),
+                        ReplayBuffer(2, 2, 10_000), repo, config, np.random.default_rng(seed + 1))
+    t, evaluations = record.trace, env.unwrapped.episodes[4 + 1::2]
+    assert len(evaluations) == config.episodes
+    h, r_thr = t["horizons"][0], record.initial_threshold
+    for e, evaluation in enumerate(evaluations):
+        assert t["learning_curves"][e] == _replayed_return(env.unwrapped, 4 + 2 * e + 1)
+        assert t["train_returns"][e] == _replayed_return(env.unwrapped, 4 + 2 * e)
+        assert (t["horizons"][e], t["thresholds"][e]) == (h, r_thr)
+        rolled, added, h, r_thr = expected_decision(
+            curriculum, t["learning_curves"][e], r_thr, h, t["betas"][e], delta_h, len(evaluation))
+        assert (t["rolled_back"][e], t["added"][e]) == (rolled, added)
+
+
+def test_decisions_follow_the_evaluation_return_not_the_training_one():
+    """A hand-made task where the two returns disagree: a 5-step guide of zeros, a policy that
+    stays at zero and a goal out of reach give the evaluation rollout (guide, then the noiseless
+    policy) the threshold's return exactly, while the noisy training rollouts move and earn
+    other returns, some above it; nothing may be added (r = r_thr is not > r_thr)."""
+    env = make_point_env(HORIZON)
+    env.unwrapped.set_task(np.array([5.0, 5.0]))
+    repo = Repository(2, HORIZON)
+    repo.add(np.zeros((5, 2)), "initial", 0, 0, 0.0)
+    learner = LinearLearner(2, 2, 1.0)
+    learner.W[:], learner.b[:] = 0.0, 0.0
+    learner.update = lambda batch, smoothing_noise=None: {}  # the policy stays at zero
+    config = CurriculumConfig(episodes=6, delta_h=0, batch_size=8, exploration_noise=0.5,
+                              reset="none")
+    record = learn_task(0, env, learner, ReplayBuffer(2, 2, 1000), repo, config,
+                        np.random.default_rng(0))
+    assert np.all(record.curve == record.initial_threshold)
+    assert np.any(record.trace["train_returns"] > record.initial_threshold)
+    assert record.added == 0 and len(repo) == 1

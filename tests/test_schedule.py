@@ -80,3 +80,27 @@ def test_noise_schedule_runs_from_008_to_001(E, data):
 def test_unknown_noise_schedule():
     with pytest.raises(ValueError, match="unknown noise schedule"):
         schedule.exploration_noise(0, 10, 0.05, "cosine")
+
+
+def test_beta_one_is_no_softening():
+    assert schedule.beta(0, 100, -5.0, "one") == 1.0 == schedule.beta(99, 100, 5.0, "one")
+
+
+def test_the_paper_test_is_strict_at_the_softened_threshold():
+    # r_thr = -8, beta_t = 1.25: beta_t r_thr = -10 exactly; r = -10 does not pass r > -10.
+    at = schedule.decide("paper", -10.0, -8.0, h=6, beta_t=1.25, delta_h=2, rollout_length=10)
+    assert (at.rolled_back, at.added, at.h) == (False, False, 6)
+    above = schedule.decide("paper", -9.99, -8.0, h=6, beta_t=1.25, delta_h=2, rollout_length=10)
+    assert (above.rolled_back, above.added, above.h) == (True, True, 4)
+
+
+def test_released_code_rollback_test_passes_at_equality():
+    # beta_t r_thr = -10 exactly: r = -10 rolls back (r >= beta_t r_thr) but is not added.
+    d = schedule.decide("released-code", -10.0, -8.0, h=6, beta_t=1.25, delta_h=2, rollout_length=10)
+    assert (d.rolled_back, d.added, d.h, d.threshold) == (True, False, 4, -8.0)
+
+
+def test_a_shorter_new_guide_cuts_the_horizon_to_its_length():
+    # h = 9, Delta_h = 3: the rollback gives 6; the added rollout is 4 steps long, so h = 4.
+    d = schedule.decide("released-code", -5.0, -8.0, h=9, beta_t=1.0, delta_h=3, rollout_length=4)
+    assert (d.rolled_back, d.added, d.new_guide, d.h, d.threshold) == (True, True, True, 4, -5.0)
