@@ -101,12 +101,17 @@ def kill_first_started(sweep_dir: Path, killed: dict, which=lambda point_id: Tru
     run.log says it started; its id goes into ``killed``."""
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not killed:
-        for log in sweep_dir.rglob("run.log") if sweep_dir.is_dir() else ():
-            match = STARTED.search(log.read_text())
-            if match and which(match[1]):
-                os.kill(int(match[2]), signal.SIGKILL)
-                killed["id"] = match[1]
-                break
+        # ENV/LABEL/seed_S/run.log only: a recursive walk would race with the checkpoint
+        # folders that runs create and rename meanwhile (FileNotFoundError).
+        for log in sweep_dir.glob("*/*/seed_*/run.log"):
+            try:
+                match = STARTED.search(log.read_text())
+                if match and which(match[1]):
+                    os.kill(int(match[2]), signal.SIGKILL)
+                    killed["id"] = match[1]
+                    break
+            except OSError:  # the log is being written, or the worker has just ended
+                continue
         time.sleep(0.01)
 
 
