@@ -1,18 +1,20 @@
 #!/usr/bin/env bash
-# The navigation-v1 reproduction (issue #25) as sweeps, in the order that gives the most per
+# The navigation-v1 reproduction (issue #25; navigation-v2 with V=2, which
+# results/navigation-v2/campaign.sh sets) as sweeps, in the order that gives the most per
 # hour: the reference and naive baselines first (they never consult a curriculum, so no change
 # to the curriculum reading affects them), then the dgcrl/itr/etr main runs, then the studies.
 # Run it from the repository root in the project's environment; run it again and each sweep
 # resumes where it stopped (finished points are skipped). python results/harvest.py SWEEP DEST
-# then copies the finished runs into results/navigation-v1/campaign/.
+# then copies the finished runs into results/navigation-v$V/campaign/.
 set -u
+V=${V:-1}
 S=${SWEEPS:-runs/sweeps}
-python -m dgcrl_ref sweep --envs navigation-v1 --methods reference naive --seeds 6 14 20 202 405 \
-    --out $S/nav1-baselines --jobs 2 --quiet
-python -m dgcrl_ref sweep --envs navigation-v1 --methods dgcrl itr etr --seeds 6 14 20 202 405 \
-    --demos paper-level --no-reference --out $S/nav1-main --jobs 2 --quiet
-python -m dgcrl_ref sweep ablation-reset sensitivity-demos curriculum --envs navigation-v1 \
-    --seeds 6 14 20 --demos paper-level --out $S/nav1-studies --jobs 2 --quiet
+python -m dgcrl_ref sweep --envs navigation-v$V --methods reference naive --seeds 6 14 20 202 405 \
+    --out $S/nav$V-baselines --jobs 2 --quiet
+python -m dgcrl_ref sweep --envs navigation-v$V --methods dgcrl itr etr --seeds 6 14 20 202 405 \
+    --demos paper-level --no-reference --out $S/nav$V-main --jobs 2 --quiet
+python -m dgcrl_ref sweep ablation-reset sensitivity-demos curriculum --envs navigation-v$V \
+    --seeds 6 14 20 --demos paper-level --out $S/nav$V-studies --jobs 2 --quiet
 # Nothing reset between tasks: the setting the released code ran (its reset calls are commented out).
-python -m dgcrl_ref sweep --envs navigation-v1 --methods dgcrl --reset none --seeds 6 14 20 \
-    --demos paper-level --no-reference --out $S/nav1-reset-none --jobs 2 --quiet
+python -m dgcrl_ref sweep --envs navigation-v$V --methods dgcrl --reset none --seeds 6 14 20 \
+    --demos paper-level --no-reference --out $S/nav$V-reset-none --jobs 2 --quiet
