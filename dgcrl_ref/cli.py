@@ -57,15 +57,20 @@ def run_parser() -> ArgumentParser:
     p.add_argument("--beta", dest="beta_schedule", choices=BETA_SCHEDULES,
                    help="rollback threshold schedule: paper (the paper's text: 1.3/0.7 to 1 at "
                         "75%%), fixed (1.2, released navigation code) or one (beta = 1: with "
-                        "--curriculum paper, Algorithm 1's line 11 as printed); default "
+                        "--curriculum paper, Algorithm 1's line 11 as printed); default fixed "
+                        "for the released code's loop on navigation, else "
                         f"{DEFAULTS['beta_schedule']}")
     p.add_argument("--curriculum", choices=CURRICULA,
-                   help="reading of Algorithm 1: released-code (two tests, the guide replaced by "
-                        "better rollouts) or paper (Algorithm 1 with the text's beta: one test r > beta r_thr, h "
-                        "from H, the guide fixed per task; add --beta one for the printed r > r_thr); default {DEFAULTS['curriculum']}; SPEC.md section 3")
+                   help="reading of Algorithm 1: released-code (the released code's loop: a test "
+                        "every 100 steps, better rollouts become the guide), per-episode (the "
+                        "released code's two tests once per episode; runs before 2026-12-19) or "
+                        "paper (Algorithm 1 with the text's beta: one test r > beta r_thr, h "
+                        "from H, the guide fixed per task; add --beta one for the printed "
+                        f"r > r_thr); default {DEFAULTS['curriculum']}; SPEC.md section 3")
     p.add_argument("--noise", dest="noise_schedule", choices=NOISE_SCHEDULES,
-                   help="exploration noise: constant (table A.1) or schedule (0.08 to 0.01); "
-                        f"default {DEFAULTS['noise_schedule']}")
+                   help="exploration noise: constant (table A.1) or schedule (0.08 - 0.07 e/E, "
+                        "released navigation code); default schedule for the released code's "
+                        f"loop on navigation, else {DEFAULTS['noise_schedule']}")
     p.add_argument("--backend", help=f"learner backend: {', '.join(available_backends())} "
                                     f"(default {DEFAULTS['backend']})")
     p.add_argument("--device", help=f"device for backends that have one (default {DEFAULTS['device']}; cuda)")

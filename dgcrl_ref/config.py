@@ -20,6 +20,7 @@ from dgcrl_ref.learner import TD3Config, check_device
 from dgcrl_ref.presets import EVALUATION_TASK_SEED, get_preset
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.td3 import network_memory
+from dgcrl_ref.trace import FIELDS
 
 METHODS = ("dgcrl", "naive", "reference", "itr", "etr")
 """dgcrl (the paper), naive (one TD3 through all tasks), reference (TD3 from scratch per task),
@@ -106,8 +107,9 @@ class RunConfig:
     td3: TD3Config
     """The learner's hyperparameters (table A.1)."""
     curriculum: str = "released-code"
-    """The reading of Algorithm 1: "released-code" or "paper" (SPEC.md section 3). Last, with a
-    default, so that configurations saved before it existed still load."""
+    """The reading of Algorithm 1: "released-code", "per-episode" or "paper" (SPEC.md section 3).
+    Last, with a default, so that configurations saved before it existed still load (as
+    ``per-episode``: :func:`stored_curriculum`)."""
 
     def to_json(self, run_dir: Path | None = None) -> dict:
         """The fields as JSON; with ``run_dir``, a ``demos`` directory is written relative to
@@ -116,13 +118,14 @@ class RunConfig:
         data = dataclasses.asdict(self)
         if run_dir is not None and _is_directory_setting(data["demos"]):
             data["demos"] = portable_path(data["demos"], run_dir)
-        return data
+        return {**data, "config_format": CONFIG_FORMAT}
 
     @classmethod
     def from_json(cls, data: dict, run_dir: Path | None = None) -> "RunConfig":
         """The configuration ``config.json`` holds; a relative ``demos`` is resolved against
         ``run_dir``. Keys that record rather than configure (:data:`RECORD_KEYS`) are ignored."""
-        data = {key: value for key, value in data.items() if key not in RECORD_KEYS}
+        data = {**{key: value for key, value in data.items() if key not in RECORD_KEYS},
+                "curriculum": stored_curriculum(data)}
         data["td3"] = TD3Config(**{**data["td3"], "hidden": tuple(data["td3"]["hidden"])})
         demos = data.get("demos")
         if run_dir is not None and _is_directory_setting(demos) and not Path(demos).is_absolute():
@@ -130,9 +133,10 @@ class RunConfig:
         return cls(**data)
 
 
-RECORD_KEYS = ("demos_sha256",)
+RECORD_KEYS = ("demos_sha256", "config_format")
 """config.json keys beside the fields: ``demos_sha256``, the starting repository's
-:meth:`~dgcrl_ref.repository.Repository.content_sha256` (checked on resume and rerun)."""
+:meth:`~dgcrl_ref.repository.Repository.content_sha256` (checked on resume and rerun), and
+``config_format`` (:data:`CONFIG_FORMAT`)."""
 
 
 def _is_directory_setting(demos: str | None) -> bool:
@@ -171,6 +175,7 @@ def resolve_config(env: str, method: str = "dgcrl", seed: int = 6, **overrides) 
         batch_size=preset.batch_size, buffer_size=preset.buffer_size,
         **{**DEFAULTS, "reset": {"naive": "none"}.get(method, DEFAULTS["reset"])},
     )
+    values.update(schedule_defaults(env, method, overrides.get("curriculum", DEFAULTS["curriculum"])))
     unknown = overrides.keys() - values.keys()
     if unknown:
         raise RunError(f"unknown settings {sorted(unknown)}")
@@ -237,7 +242,34 @@ def curriculum_config(config: RunConfig) -> CurriculumConfig:
         episodes=config.episodes, delta_h=config.delta_h, batch_size=config.batch_size,
         exploration_noise=config.exploration_noise, noise_schedule=config.noise_schedule,
         beta_schedule=config.beta_schedule, reset=config.reset,
-        use_demonstrations=config.method == "dgcrl", curriculum=config.curriculum)
+        use_demonstrations=config.method == "dgcrl", curriculum=config.curriculum,
+        branch=get_preset(config.env).family)
+
+
+def schedule_defaults(env: str, method: str, curriculum: str) -> dict[str, str]:
+    """The beta and noise schedules a run gets unless it names them: the released code's own
+    under ``--curriculum released-code`` on navigation (beta 1.2 and the noise 0.08 - 0.07 k / E,
+    DGTD3.py ``js_train_navi`` lines 473, 507, 542), else the paper's beta and table A.1's
+    constant noise (the released MuJoCo code's ``js_train`` uses these too)."""
+    if method == "dgcrl" and curriculum == "released-code" and get_preset(env).family == "navigation":
+        return {"beta_schedule": "fixed", "noise_schedule": "schedule"}
+    return {"beta_schedule": DEFAULTS["beta_schedule"], "noise_schedule": DEFAULTS["noise_schedule"]}
+
+
+LEGACY_CURRICULUM = "per-episode"
+"""What a config.json without ``config_format`` (made before 2026-12-19) ran when it records
+``released-code``, or no curriculum at all: the reading now called ``per-episode``."""
+CONFIG_FORMAT = 2
+"""``config_format`` of config.json: 2 since the released code's loop took the name
+``released-code`` (none before)."""
+
+
+def stored_curriculum(data: dict) -> str:
+    """The reading a config.json's run made, under today's names (:data:`LEGACY_CURRICULUM`)."""
+    curriculum = data.get("curriculum")
+    if data.get("config_format") is None and curriculum in (None, "released-code"):
+        return LEGACY_CURRICULUM
+    return DEFAULTS["curriculum"] if curriculum is None else curriculum
 
 
 def make_env(env: str) -> gym.Env:
@@ -296,7 +328,7 @@ def _check_fits(repo: Repository, path: Path, env: gym.Env, name: str) -> None:
 # --------------------------------------------------------------------------- memory
 
 
-RECORD_FIELDS = 16
+RECORD_FIELDS = len(FIELDS) + 1
 """Upper bound on the per-episode arrays a run keeps, (tasks, episodes) each (SPEC.md section 3)."""
 
 

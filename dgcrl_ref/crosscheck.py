@@ -9,7 +9,7 @@ array. SPEC.md section 6 has the recipe.
 
     python -m dgcrl_ref.crosscheck record stream.npz [--updates 200] [--preset navigation]
     python -m dgcrl_ref.crosscheck replay stream.npz --backend torch
-    python -m dgcrl_ref.crosscheck curriculum progress.csv --curriculum released-code --delta-h 5
+    python -m dgcrl_ref.crosscheck curriculum progress.csv --curriculum per-episode --delta-h 5
 
 ``curriculum`` checks another implementation's curriculum decisions instead
 (:mod:`dgcrl_ref.curriculum_check`): exit 0 when they agree with ours, 1 when they differ.
@@ -137,7 +137,7 @@ def _parser() -> commandline.ArgumentParser:
     cur = sub.add_parser("curriculum", help="replay our curriculum's rules on another "
                          "implementation's per-episode trace (SPEC.md section 6)")
     cur.add_argument("trace", type=Path, help="a CSV trace in progress.csv's columns")
-    cur.add_argument("--curriculum", required=True, choices=["released-code", "paper"],
+    cur.add_argument("--curriculum", required=True, choices=["per-episode", "paper"],
                      help="the reading of Algorithm 1 whose rules to replay")
     cur.add_argument("--delta-h", type=commandline.non_negative_int, required=True,
                      help="Delta_h, the rollback step of the run that wrote the trace (table A.1)")

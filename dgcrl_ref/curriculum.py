@@ -3,18 +3,23 @@
 Algorithm 1's lines: 1 input; 2 for each task; 3 select the best demonstration; 4 set its return
 as r_thr; 5 h = H; 6 while h >= 0; 7 mixed policy; 8 roll out; 9 train; 10 evaluate from one
 rollout; 11 if r > r_thr; 12 add the demonstration; 13 h <- h - Delta_h. The comments below
-carry these numbers. Two readings of lines 5-13 (SPEC.md section 3, "Two readings"):
+carry these numbers. Three readings of lines 5-13 (SPEC.md section 3, "Three readings"):
 
-- ``released-code`` (default): h starts at the guide's length; two tests, the beta-softened
-  rollback test r >= beta_t r_thr (h <- max(h - Delta_h, 0)) and the strict test r > r_thr for
-  adding, which also makes the rollout the guide and its return r_thr.
+- ``released-code`` (default): the released code's loop, tests every 100 environment steps on
+  a separate evaluation environment; :mod:`dgcrl_ref.released_loop`.
+- ``per-episode``: the released code's two tests, made once per episode on the learning-curve
+  rollout (this module): h starts at the guide's length; the beta-softened rollback test
+  r >= beta_t r_thr (h <- max(h - Delta_h, 0)) and the strict test r > r_thr for adding, which
+  also makes the rollout the guide and its return r_thr. Runs made before 2026-12-19 that
+  record ``released-code`` ran this reading (:func:`dgcrl_ref.config.stored_curriculum`).
 - ``paper``: Algorithm 1 with the paper's text on beta (the printed line 11 has none; ``beta_schedule
   "one"`` gives it as printed): h starts at H; one test
   r > beta_t r_thr guards adding the rollout and then h <- max(h - Delta_h, 0); the guide and
   r_thr stay fixed for the task.
 
-Both run the task's E episodes (table A.1's budget) in place of ``while h >= 0``: once h is 0
-the mixed policy is TD3 alone, and line 11 keeps adding the rollouts that pass it.
+The per-episode and paper readings run the task's E episodes (table A.1's budget) in place of
+``while h >= 0``: once h is 0 the mixed policy is TD3 alone, and line 11 keeps adding the
+rollouts that pass it.
 
 The loop sees a Gymnasium environment with ``set_task``, a :class:`~dgcrl_ref.learner.Learner`,
 a replay buffer and a :class:`~dgcrl_ref.repository.Repository`; it does not know which backend
@@ -33,8 +38,10 @@ from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import Episode, horizon, run_episode
 
 RESETS = ("both", "actor", "critic", "none")
-CURRICULA = ("released-code", "paper")
-"""The two readings of Algorithm 1 (module docstring)."""
+CURRICULA = ("released-code", "per-episode", "paper")
+"""The three readings of Algorithm 1 (module docstring)."""
+BRANCHES = ("navigation", "locomotion")
+"""The two branches of the released code's loop (:mod:`dgcrl_ref.released_loop`)."""
 
 
 @dataclass(frozen=True)
@@ -58,7 +65,10 @@ class CurriculumConfig:
     use_demonstrations: bool = True
     """False runs the same loop without any guide or repository (Naive, Reference)."""
     curriculum: str = "released-code"
-    """The reading of Algorithm 1: "released-code" or "paper" (module docstring)."""
+    """The reading of Algorithm 1: "released-code", "per-episode" or "paper" (module docstring)."""
+    branch: str = "navigation"
+    """Which branch of the released code's loop runs (``released-code`` only): "navigation"
+    (DGTD3.py ``js_train_navi``) or "locomotion" (``js_train``), from the env's preset."""
 
     def __post_init__(self) -> None:
         if self.episodes <= 0 or self.batch_size <= 0 or self.delta_h < 0:
@@ -67,6 +77,8 @@ class CurriculumConfig:
             raise ValueError(f"unknown reset strategy {self.reset!r}; choose from {RESETS}")
         if self.curriculum not in CURRICULA:
             raise ValueError(f"unknown curriculum {self.curriculum!r}; choose from {CURRICULA}")
+        if self.branch not in BRANCHES:
+            raise ValueError(f"unknown branch {self.branch!r}; choose from {BRANCHES}")
         schedule.beta(0, self.episodes, -1.0, self.beta_schedule)  # validates the names
         schedule.exploration_noise(0, self.episodes, self.exploration_noise, self.noise_schedule)
 
@@ -104,31 +116,42 @@ def reset_learner(learner, buffer, strategy: str) -> None:
     buffer.clear()
 
 
-def training_episode(env, learner, buffer, rng: np.random.Generator, batch_size: int,
-                     sigma: float, guide: np.ndarray | None = None, h: int = 0,
-                     stats: trace.UpdateStats | None = None) -> Episode:
-    """Lines 7-9: roll out the mixed policy with exploration noise sigma after the guide prefix;
-    store every transition (guide steps too) and do one TD3 update per environment step once
-    the buffer holds a batch. ``stats`` collects the updates' losses."""
+def store_and_update(learner, buffer, rng: np.random.Generator, batch_size: int,
+                     stats: trace.UpdateStats | None = None):
+    """Line 9 as an on-step callback: store the transition; one TD3 update once the buffer
+    holds a batch (the released code's ``memory.ready()``). ``stats`` collects the losses."""
 
-    def store_and_update(s, a, r, s2, terminated):
+    def on_step(s, a, r, s2, terminated):
         buffer.add(s, a, r, s2, terminated)
         if len(buffer) >= batch_size:
             losses = learner.update(buffer.sample(batch_size, rng))
             if stats is not None:
                 stats.add(losses)
 
-    return run_episode(env, lambda s: learner.act(s, noise_std=sigma), guide, h, store_and_update)
+    return on_step
+
+
+def training_episode(env, learner, buffer, rng: np.random.Generator, batch_size: int,
+                     sigma: float, guide: np.ndarray | None = None, h: int = 0,
+                     stats: trace.UpdateStats | None = None) -> Episode:
+    """Lines 7-9: roll out the mixed policy with exploration noise sigma after the guide prefix;
+    store every transition (guide steps too) and do one TD3 update per environment step once
+    the buffer holds a batch. ``stats`` collects the updates' losses."""
+    return run_episode(env, lambda s: learner.act(s, noise_std=sigma), guide, h,
+                       store_and_update(learner, buffer, rng, batch_size, stats))
 
 
 def learn_task(i: int, env, learner, buffer, repository: Repository | None,
                config: CurriculumConfig, rng: np.random.Generator,
                on_episode: Callable[[int, dict], None] | None = None) -> TaskRecord:
-    """Algorithm 1 for task M_i (line 2: the environment's current task).
+    """Algorithm 1 for task M_i (line 2: the environment's current task), under the
+    ``per-episode`` or ``paper`` reading (``released-code``: :func:`dgcrl_ref.released_loop.learn_task`).
 
     ``rng`` draws the replay minibatches; the learner draws its own noise from ``learner.rng``.
     ``on_episode(episode, row)`` is told after every episode, with that episode's trace row.
     """
+    if config.use_demonstrations and config.curriculum == "released-code":
+        raise ValueError("the released code's loop is dgcrl_ref.released_loop.learn_task")
     E = config.episodes
     reset_learner(learner, buffer, config.reset)                      # (reset strategy)
     guide, guide_index, r_thr, h = None, -1, -np.inf, 0
@@ -161,7 +184,8 @@ def learn_task(i: int, env, learner, buffer, repository: Repository | None,
             if decision.new_guide:
                 guide, guide_index = evaluation.actions, len(repository) - 1
             row.update(thresholds=r_thr, betas=beta_t, rolled_back=decision.rolled_back,
-                       added=decision.added)
+                       added=decision.added, tests=1, passes=int(decision.rolled_back),
+                       additions=int(decision.added), test_returns=r)
             h, r_thr = decision.h, decision.threshold                 # 13: h <- h - Delta_h
         for name, value in row.items():
             rows[name][e] = value

@@ -13,7 +13,7 @@ horizons            h, the guide horizon of the episode's rollouts
 thresholds          r_thr before the episode's decision
 betas               beta_t of the episode's test
 rolled_back, added  the decision: 0/1 (or false/true)
-eval_lengths        the evaluation rollout's length L (released-code: h <- min(h, L))
+eval_lengths        the evaluation rollout's length L (per-episode: h <- min(h, L))
 ==================  ==================================================================
 
 For every row it decides as we do (:func:`dgcrl_ref.schedule.decide`) from the row's r, r_thr,
@@ -92,8 +92,8 @@ def first_difference(rows: list[Row], curriculum: str, delta_h: int) -> str | No
 
 def check(path: Path, curriculum: str, delta_h: int) -> str | None:
     """Read and replay a trace (:func:`first_difference`)."""
-    if curriculum not in ("released-code", "paper"):
-        raise UsageError(f"unknown curriculum {curriculum!r}; choose from released-code, paper")
+    if curriculum not in ("per-episode", "paper"):
+        raise UsageError(f"unknown curriculum {curriculum!r}; choose from per-episode, paper")
     rows = read_trace(path)
     if not rows:
         raise UsageError(f"{path}: the trace holds no rows")

@@ -61,6 +61,9 @@ class EnvPreset:
     """Replay capacity (released code)."""
     initial_demo_tasks: int
     """K, default tasks the initial repository is built from (paper section 5)."""
+    family: str
+    """"navigation" or "locomotion": which branch of the released code's loop the env runs
+    (DGTD3.py ``js_train_navi`` or ``js_train``; SPEC.md section 3)."""
 
 
 def _navigation(version: int, delta_h: int) -> EnvPreset:
@@ -70,7 +73,7 @@ def _navigation(version: int, delta_h: int) -> EnvPreset:
         sample_tasks=_navigation_tasks(version),
         td3=TD3Config(gamma=0.99, tau=0.005, policy_noise=0.02, noise_clip=0.02),
         episodes=100, delta_h=delta_h, exploration_noise=0.05,
-        batch_size=128, buffer_size=1_000_000, initial_demo_tasks=50,
+        batch_size=128, buffer_size=1_000_000, initial_demo_tasks=50, family="navigation",
     )
 
 
@@ -82,7 +85,7 @@ def _locomotion(name: str, *, env_id: str, body: str, episodes: int, noise: floa
         name=name, env_id=env_id, sample_tasks=_velocity_tasks(body),
         td3=TD3Config(gamma=0.95, tau=0.005, policy_noise=policy_noise, noise_clip=noise_clip),
         episodes=episodes, delta_h=10, exploration_noise=noise,
-        batch_size=16, buffer_size=400_000, initial_demo_tasks=k,
+        batch_size=16, buffer_size=400_000, initial_demo_tasks=k, family="locomotion",
     )
 
 

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dgcrl_ref import checkpoint, metrics, trace
+from dgcrl_ref import checkpoint, metrics, released_loop, trace
 from dgcrl_ref.config import (
     LEARNING_METHODS,
     REPOSITORY_METHODS,
@@ -102,6 +102,10 @@ class _Run:
     def __init__(self, config: RunConfig, run_dir: Path):
         self.config, self.run_dir = config, Path(run_dir)
         self.env = make_env(config.env)
+        self.curriculum = curriculum_config(config)
+        # The released code's loop tests on a second env holding the same task (DG_train.py's eval_env).
+        self.eval_env = (make_env(config.env) if config.method == "dgcrl"
+                         and self.curriculum.curriculum == "released-code" else None)
         self.tasks = get_preset(config.env).sample_tasks(config.tasks, config.task_seed)
         learner_seq, batch_seq, subsample_seq = np.random.SeedSequence(config.seed).spawn(3)
         self.batch_rng = np.random.default_rng(batch_seq)
@@ -177,9 +181,13 @@ class _Run:
             log.episode(i, e, row)
             progress.episode(c.seed, i, c.tasks, e, c.episodes, row["horizons"], row["learning_curves"])
 
+        if self.eval_env is not None:
+            self.eval_env.unwrapped.set_task(self.tasks[i])
+            return released_loop.learn_task(i, self.env, self.eval_env, self.learner, self.buffer,
+                                            self.repository, self.curriculum, self.batch_rng, on_episode)
         if self.learner is not None:
             return learn_task(i, self.env, self.learner, self.buffer, self.repository,
-                              curriculum_config(c), self.batch_rng, on_episode)
+                              self.curriculum, self.batch_rng, on_episode)
         # ITR / ETR: no learning, so every episode executes the same best demonstration in full.
         selection = self.repository.select(self.env, self.act)
         rows = trace.empty(c.episodes)

@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from typing import NamedTuple
 
+import numpy as np
+
 BETA_SCHEDULES = ("paper", "fixed", "one")
 NOISE_SCHEDULES = ("constant", "schedule")
 
@@ -22,8 +24,9 @@ BETA_ONE = 1.0
 """No softening (option ``beta_schedule="one"``): with ``--curriculum paper``, line 11 exactly as
 Algorithm 1 prints it, r > r_thr (the printed algorithm has no beta; beta comes from the text)."""
 NOISE_SCHEDULE_START = 0.08
-NOISE_SCHEDULE_END = 0.01
-"""Exploration-noise schedule of the released navigation code: 0.08 down to 0.01 over a task."""
+NOISE_SCHEDULE_DROP = 0.07
+"""Exploration-noise schedule of the released navigation code (DGTD3.py ``js_train_navi``, lines
+473 and 542): 0.08 for the first episode, 0.08 - 0.07 e / 100 after episode e (1-based)."""
 
 
 def beta(episode: int, episodes: int, threshold: float, schedule: str = "paper") -> float:
@@ -72,15 +75,26 @@ def horizon_for_new_guide(h: int, guide_length: int) -> int:
 def exploration_noise(episode: int, episodes: int, sigma: float, schedule: str = "constant") -> float:
     """Std of the Gaussian exploration noise (fraction of the action bound) in ``episode``.
 
-    ``constant``: sigma (table A.1). ``schedule``: linear from 0.08 at the first episode to 0.01
-    at the last (released navigation code).
+    ``constant``: sigma (table A.1). ``schedule``: 0.08 - 0.07 k / E for the 0-based episode k,
+    from 0.08 down to 0.08 - 0.07 (E - 1) / E (the released navigation code, E = 100 there).
     """
     if schedule == "constant":
         return sigma
     if schedule != "schedule":
         raise ValueError(f"unknown noise schedule {schedule!r}; choose from {NOISE_SCHEDULES}")
-    progress = episode / (episodes - 1) if episodes > 1 else 1.0
-    return NOISE_SCHEDULE_START + (NOISE_SCHEDULE_END - NOISE_SCHEDULE_START) * progress
+    return NOISE_SCHEDULE_START - NOISE_SCHEDULE_DROP * episode / episodes
+
+
+def noise_after_task(episodes: int, sigma: float, schedule: str = "constant") -> float:
+    """The noise the released code's agent carries out of a task: its schedule's value after the
+    last episode (``schedule``: 0.08 - 0.07 = 0.01), or sigma for ``constant``."""
+    return exploration_noise(episodes, episodes, sigma, schedule)
+
+
+def round4(x: float) -> float:
+    """x rounded to 4 decimals, half to even, as the released code's tests compare returns
+    (``np.round_(R, 4)``, DGTD3.py lines 425 and 511)."""
+    return float(np.round(x, 4))
 
 
 class Decision(NamedTuple):
@@ -95,25 +109,66 @@ class Decision(NamedTuple):
     threshold: float
     """r_thr of the next episode."""
     new_guide: bool
-    """The rollout becomes the guide (released-code reading only)."""
+    """The rollout becomes the guide (per-episode reading only)."""
 
 
 def decide(curriculum: str, r: float, threshold: float, h: int, beta_t: float, delta_h: int,
            rollout_length: int) -> Decision:
-    """Line 11 and what follows, under either reading of Algorithm 1 (SPEC.md section 3).
+    """Line 11 and what follows, once per episode (SPEC.md section 3; the released code's loop,
+    which tests every 100 steps, is :mod:`dgcrl_ref.released_loop`).
 
     ``paper``: one test r > beta_t r_thr; if it passes, add the rollout, then h <- max(h - Delta_h,
-    0); the guide and r_thr stay. ``released-code``: the rollback test r >= beta_t r_thr shrinks
+    0); the guide and r_thr stay. ``per-episode``: the rollback test r >= beta_t r_thr shrinks
     h; the strict test r > r_thr adds the rollout, which becomes the guide with r_thr <- r and
     h <- min(h, L), L the rollout's length.
     """
     if curriculum == "paper":
         passed = r > beta_t * threshold
         return Decision(passed, passed, rolled_back(h, delta_h) if passed else h, threshold, False)
-    if curriculum != "released-code":
-        raise ValueError(f"unknown curriculum {curriculum!r}; choose from ('released-code', 'paper')")
+    if curriculum != "per-episode":
+        raise ValueError(f"unknown curriculum {curriculum!r}; choose from ('per-episode', 'paper')")
     rolled = passes_rollback_test(r, threshold, beta_t)
     h = rolled_back(h, delta_h) if rolled else h
     if beats_threshold(r, threshold):
         return Decision(rolled, True, horizon_for_new_guide(h, rollout_length), r, True)
     return Decision(rolled, False, h, threshold, False)
+
+
+class TestOutcome(NamedTuple):
+    """What one test of the released code's loop decides (:func:`released_test`)."""
+
+    passed: bool
+    """The rollback test passed: h was rolled back."""
+    joins: bool
+    """The test rollout becomes the guide (it is added, or is the guide's own replay)."""
+    h: int
+    """h after the test."""
+    threshold: float
+    """r_thr after the test."""
+
+
+def released_test(branch: str, R: float, threshold: float, h: int, beta_e: float, delta_h: int,
+                  rollout_length: int, guide_length: int, horizon: int) -> TestOutcome:
+    """One test of the released code (XueYang0130/DGCRL, ``DGTD3.py``), on the test rollout's
+    return R and length.
+
+    Rollback test ``round(R, 4) >= round(r_thr, 4) * beta_e`` (lines 425, 511): h <- max(h -
+    Delta_h, 0) (lines 426, 512). Nested in it, the adding test ``round(R, 4) >= round(r_thr, 4)``
+    (lines 427, 513). Then ``navigation`` (``js_train_navi``): only a rollout shorter than the
+    horizon (it reached the goal, line 520) joins, with r_thr <- R and h <- its length if it is
+    shorter than the old guide, else the rolled-back h (lines 516-519: h can grow).
+    ``locomotion`` (``js_train``): r_thr <- R only if the rolled-back h is <= 0 (lines 428-430);
+    the rollout joins with h <- its full length (line 437).
+    """
+    if not round4(R) >= round4(threshold) * beta_e:
+        return TestOutcome(False, False, h, threshold)
+    h = rolled_back(h, delta_h)
+    if not round4(R) >= round4(threshold):
+        return TestOutcome(True, False, h, threshold)
+    if branch == "navigation":
+        if rollout_length >= horizon:
+            return TestOutcome(True, False, h, threshold)
+        return TestOutcome(True, True, rollout_length if rollout_length < guide_length else h, R)
+    if branch != "locomotion":
+        raise ValueError(f"unknown branch {branch!r}; choose from ('navigation', 'locomotion')")
+    return TestOutcome(True, True, rollout_length, R if h <= 0 else threshold)

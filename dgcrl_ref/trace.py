@@ -23,13 +23,21 @@ class Field(NamedTuple):
 FIELDS: dict[str, Field] = {
     "learning_curves": Field(np.float64, np.nan,
                              "r: return of the noiseless evaluation rollout (line 10), the learning-curve point p_i"),
-    "horizons": Field(np.int64, 0, "h: guide horizon of the episode's two rollouts (lines 7-8, 10)"),
+    "horizons": Field(np.int64, 0, "h: guide horizon at the episode's start (per-episode, paper: of its "
+                      "two rollouts, lines 7-8, 10)"),
     "guide_index": Field(np.int64, -1, "position in the repository of the episode's guide (-1: no guide)"),
     "guide_length": Field(np.int64, 0, "L: length of that guide; the rollouts follow it for min(h, L) steps"),
-    "thresholds": Field(np.float64, np.nan, "r_thr when the episode's tests were made (line 11)"),
+    "thresholds": Field(np.float64, np.nan, "r_thr at the episode's start, the first test's (line 11)"),
     "betas": Field(np.float64, np.nan, "beta_t of the episode (SPEC.md section 3, the rollback factor)"),
     "rolled_back": Field(np.bool_, False, "the rollback test passed: h <- max(h - Delta_h, 0) (line 13)"),
-    "added": Field(np.bool_, False, "the evaluation rollout joined the repository (line 12)"),
+    "added": Field(np.bool_, False, "a rollout joined the repository in the episode (line 12)"),
+    "tests": Field(np.int64, 0, "tests of line 11 made in the episode (per-episode, paper: one, on the "
+                   "evaluation rollout; released-code: one every 100 environment steps of the task)"),
+    "passes": Field(np.int64, 0, "tests whose rollback test passed: h <- max(h - Delta_h, 0)"),
+    "additions": Field(np.int64, 0, "rollouts that joined the repository in the episode (line 12)"),
+    "repeats": Field(np.int64, 0, "released-code: adding tests passed by the guide's own full replay "
+                     "(the released code stores that copy again; we keep one)"),
+    "test_returns": Field(np.float64, np.nan, "R of the episode's last test rollout (NaN: no test)"),
     "train_returns": Field(np.float64, np.nan, "return of the training rollout (with exploration noise, line 8)"),
     "train_lengths": Field(np.int64, 0, "steps of the training rollout"),
     "eval_lengths": Field(np.int64, 0, "steps of the evaluation rollout"),

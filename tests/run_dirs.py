@@ -3,6 +3,7 @@ checkpoints of unfinished runs."""
 import numpy as np
 
 from dgcrl_ref.checkpoint import save_checkpoint
+from dgcrl_ref.config import CONFIG_FORMAT
 from dgcrl_ref.io import save_json, save_npz
 
 TASKS, EPISODES, SEEDS = 4, 6, (6, 14, 20)
@@ -21,7 +22,7 @@ def write_arrays(folder, env, method, seed, curves, p_end, p_final, settings=Non
     """A finished run; ``settings``: more config.json keys (a variant's, e.g. {"reset": "actor"})."""
     save_json(folder / "config.json", {"env": env, "method": method, "seed": seed,
                                        "tasks": len(p_end), "episodes": curves.shape[1],
-                                       **(settings or {})})
+                                       "config_format": CONFIG_FORMAT, **(settings or {})})
     save_npz(folder / "results.npz", {"learning_curves": curves, "p_end_of_task": p_end,
                                       "p_final": p_final})
     save_json(folder / "summary.json", {"env": env, "method": method, "seed": seed,
@@ -57,7 +58,8 @@ def write_unfinished(root, env, method, seed, done, *, tasks=TASKS, settings=Non
     p_end[:done] = curves[:done, -1]
     folder = root / env / folder_name(method, seed, settings)
     save_json(folder / "config.json", {"env": env, "method": method, "seed": seed, "tasks": tasks,
-                                       "episodes": EPISODES, **(settings or {})})
+                                       "episodes": EPISODES, "config_format": CONFIG_FORMAT,
+                                       **(settings or {})})
     save_checkpoint(folder / "checkpoint", done, arrays={"learning_curves": curves,
                                                         "p_end_of_task": p_end}, state={})
     return folder

@@ -29,7 +29,8 @@ def run_one_task(seed, n_demos, episodes, delta_h, beta_schedule, batch_size=8):
     buffer = ReplayBuffer(2, 2, 10_000)
     repo = random_repository(rng, n_demos)
     config = CurriculumConfig(episodes=episodes, delta_h=delta_h, batch_size=batch_size,
-                              exploration_noise=0.3, beta_schedule=beta_schedule)
+                              exploration_noise=0.3, beta_schedule=beta_schedule,
+                              curriculum="per-episode")
     env.unwrapped.episodes.clear()
     n_before = len(repo)
     record = learn_task(0, env, learner, buffer, repo, config, np.random.default_rng(seed + 2))
@@ -143,21 +144,22 @@ def test_a_guide_replayed_unchanged_never_joins(batched):
     rng = np.random.default_rng(4)
     for k in range(6):
         repo.add(rng.uniform(-0.3, 0.3, (HORIZON, 2)), "initial", k, 0, 0.0)
-    config = CurriculumConfig(episodes=5, delta_h=0, batch_size=8, exploration_noise=0.3)
+    config = CurriculumConfig(episodes=5, delta_h=0, batch_size=8, exploration_noise=0.3,
+                              curriculum="per-episode")
     record = learn_task(0, env, LinearLearner(2, 2, 1.0), ReplayBuffer(2, 2, 1000), repo, config,
                         np.random.default_rng(0))
     assert record.added == 0 and len(repo) == 6
     assert np.all(record.curve == record.initial_threshold)
 
 
-# --------------------------------------------------------------------------- the two readings
+# --------------------------------------------------------------------------- the per-episode readings
 
 #: A hand-written task: guide of length 8 in an environment of horizon 10, r_thr = -10,
 #: Delta_h = 3, E = 4 episodes with beta_schedule "paper" (r_thr < 0: beta_t = 1.3, 1.2, 1.1, 1.0)
 #: and these evaluation returns, each from a rollout of 10 steps.
 RETURNS = [-12.0, -9.0, -11.5, -8.0]
 #: Worked by hand, one row per episode: (h used, r_thr before, rolled back, added).
-RELEASED_CODE = [
+PER_EPISODE = [
     (8, -10.0, True, False),   # -12 >= 1.3 * -10 = -13: h 8 -> 5; -12 > -10? no
     (5, -10.0, True, True),    # -9 >= -12: h -> 2; -9 > -10: added, r_thr -> -9, h = min(2, 10)
     (2, -9.0, False, False),   # -11.5 >= 1.1 * -9 = -9.9? no; -11.5 > -9? no
@@ -171,7 +173,7 @@ PAPER = [
 ]
 
 
-@pytest.mark.parametrize("curriculum,table,h_start", [("released-code", RELEASED_CODE, 8),
+@pytest.mark.parametrize("curriculum,table,h_start", [("per-episode", PER_EPISODE, 8),
                                                       ("paper", PAPER, 10)])
 def test_both_readings_decide_as_worked_by_hand(curriculum, table, h_start):
     h, threshold = h_start, -10.0
@@ -181,11 +183,11 @@ def test_both_readings_decide_as_worked_by_hand(curriculum, table, h_start):
         decision = schedule.decide(curriculum, r, threshold, h, beta_t, delta_h=3, rollout_length=10)
         assert (decision.rolled_back, decision.added) == (rolled, added)
         h, threshold = decision.h, decision.threshold
-    assert (h, threshold) == ((0, -8.0) if curriculum == "released-code" else (1, -10.0))
+    assert (h, threshold) == ((0, -8.0) if curriculum == "per-episode" else (1, -10.0))
 
 
 @settings(max_examples=25)
-@given(st.integers(0, 10**6), st.sampled_from(["released-code", "paper"]), st.integers(0, 4))
+@given(st.integers(0, 10**6), st.sampled_from(["per-episode", "paper"]), st.integers(0, 4))
 def test_the_trace_replays_every_decision(seed, curriculum, delta_h):
     """A reader of one task's trace can redo every decision: each row's r, r_thr and beta_t
     give its outcomes through schedule.decide, and the next row's h and r_thr."""
@@ -217,7 +219,7 @@ def expected_decision(curriculum, r, r_thr, h, beta_t, delta_h, length):
     if curriculum == "paper":  # one test r > beta_t r_thr: add, then h <- max(h - Delta_h, 0)
         passed = r > beta_t * r_thr
         return passed, passed, max(h - delta_h, 0) if passed else h, r_thr
-    rolled = r >= beta_t * r_thr  # released-code: rollback test, then the strict adding test
+    rolled = r >= beta_t * r_thr  # per-episode: rollback test, then the strict adding test
     h_next = max(h - delta_h, 0) if rolled else h
     if r > r_thr:
         return rolled, True, min(h_next, length), r
@@ -225,7 +227,7 @@ def expected_decision(curriculum, r, r_thr, h, beta_t, delta_h, length):
 
 
 @settings(max_examples=25)
-@given(st.integers(0, 10**6), st.sampled_from(["released-code", "paper"]), st.integers(0, 4),
+@given(st.integers(0, 10**6), st.sampled_from(["per-episode", "paper"]), st.integers(0, 4),
        st.sampled_from(["paper", "fixed", "one"]))
 def test_an_independent_replay_of_the_trace_agrees(seed, curriculum, delta_h, beta_schedule):
     """Every h, rollback and addition in one task's trace follows from its evaluation returns
@@ -265,7 +267,7 @@ def test_decisions_follow_the_evaluation_return_not_the_training_one():
     learner.W[:], learner.b[:] = 0.0, 0.0
     learner.update = lambda batch, smoothing_noise=None: {}  # the policy stays at zero
     config = CurriculumConfig(episodes=6, delta_h=0, batch_size=8, exploration_noise=0.5,
-                              reset="none")
+                              reset="none", curriculum="per-episode")
     record = learn_task(0, env, learner, ReplayBuffer(2, 2, 1000), repo, config,
                         np.random.default_rng(0))
     assert np.all(record.curve == record.initial_threshold)

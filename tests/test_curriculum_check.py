@@ -12,7 +12,7 @@ from test_runner import tiny_config
 def traces(tmp_path_factory, demos):
     """progress.csv of a tiny dgcrl run under each reading (3 tasks x 3 episodes)."""
     root = tmp_path_factory.mktemp("traces")
-    for curriculum in ("released-code", "paper"):
+    for curriculum in ("per-episode", "paper"):
         config = tiny_config(demos_dir=str(demos / "v3"), curriculum=curriculum, episodes=6)
         runner.run(config, root / curriculum)
     return root
@@ -31,7 +31,7 @@ def write(path, table):
     return path
 
 
-@pytest.mark.parametrize("curriculum", ["released-code", "paper"])
+@pytest.mark.parametrize("curriculum", ["per-episode", "paper"])
 def test_our_own_trace_agrees(traces, curriculum, capsys):
     trace = traces / curriculum / "progress.csv"
     assert crosscheck.main(["curriculum", str(trace), "--curriculum", curriculum, "--delta-h", "5"]) == 0
@@ -40,18 +40,18 @@ def test_our_own_trace_agrees(traces, curriculum, capsys):
 
 def test_the_other_reading_is_told_apart(traces, capsys):
     trace = traces / "paper" / "progress.csv"
-    assert crosscheck.main(["curriculum", str(trace), "--curriculum", "released-code",
+    assert crosscheck.main(["curriculum", str(trace), "--curriculum", "per-episode",
                             "--delta-h", "5"]) == 1
     assert "first difference" in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("column", ["added", "rolled_back"])
 def test_one_flipped_decision_is_found_at_its_row(traces, tmp_path, capsys, column):
-    table = rows(traces / "released-code" / "progress.csv")
+    table = rows(traces / "per-episode" / "progress.csv")
     k = len(table) // 2
     table[k][column] = "0" if table[k][column] in ("1", "True", "true") else "1"
     trace = write(tmp_path / "flipped.csv", table)
-    assert crosscheck.main(["curriculum", str(trace), "--curriculum", "released-code",
+    assert crosscheck.main(["curriculum", str(trace), "--curriculum", "per-episode",
                             "--delta-h", "5"]) == 1
     out = capsys.readouterr().out
     assert f"line {k + 2} (task {table[k]['task']}, episode {table[k]['episode']})" in out
@@ -59,11 +59,11 @@ def test_one_flipped_decision_is_found_at_its_row(traces, tmp_path, capsys, colu
 
 
 def test_a_changed_horizon_is_found_after_the_row_that_set_it(traces, tmp_path, capsys):
-    table = rows(traces / "released-code" / "progress.csv")
+    table = rows(traces / "per-episode" / "progress.csv")
     k = next(i for i in range(1, len(table)) if table[i]["task"] == table[i - 1]["task"])
     table[k]["horizons"] = str(int(table[k]["horizons"]) + 1)
     trace = write(tmp_path / "h.csv", table)
-    assert crosscheck.main(["curriculum", str(trace), "--curriculum", "released-code",
+    assert crosscheck.main(["curriculum", str(trace), "--curriculum", "per-episode",
                             "--delta-h", "5"]) == 1
     assert f"line {k + 1} " in capsys.readouterr().out
 

@@ -13,7 +13,7 @@ V1, V3 = "navigation-v1", "navigation-v3"
 #: (settings, final return level) of the navigation-v1 dgcrl runs; plain dgcrl is the best.
 DGCRL_V1 = [({}, -2.0), ({"reset": "actor"}, -3.0), ({"reset": "critic"}, -3.5),
             ({"demo_fraction": 0.2}, -4.0), ({"demo_fraction": 0.6}, -2.5),
-            ({"curriculum": "paper"}, -2.2)]
+            ({"curriculum": "per-episode"}, -2.1), ({"curriculum": "paper"}, -2.2)]
 
 
 @pytest.fixture(scope="module")
@@ -56,7 +56,7 @@ def methods_cells(root, *options):
             if r["section"] == "IQM"}
 
 
-@pytest.mark.parametrize("layout", list(layouts.COLUMNS))
+@pytest.mark.parametrize("layout", [*layouts.COLUMNS, "curriculum"])
 def test_layout_cells_are_the_methods_tables(root, layout):
     """Every number of a layout's CSV is the methods table's cell of its (method, variant)."""
     ours = methods_cells(root)
@@ -64,7 +64,7 @@ def test_layout_cells_are_the_methods_tables(root, layout):
     assert sorted(lines) == [V1, V3] and {r["layout"] for r in lines.values()} == {layout}
     filled = 0
     for env, line in lines.items():
-        for column in layouts.COLUMNS[layout]:
+        for column in layouts.columns(layout):
             key = (env, column.method, variant_text(column.variant))
             for metric in layouts.SHOWN[layout]:
                 name = f"{column.title}_{metric}"
@@ -76,7 +76,7 @@ def test_layout_cells_are_the_methods_tables(root, layout):
                     assert line[name] == "" and line[name + "_note"] == layouts.NO_RUNS
             seeds = line[f"{column.title}_seeds"]
             assert seeds == (ours[key]["seeds"] if key in ours else "0")
-    assert filled >= len(layouts.COLUMNS[layout])  # navigation-v1 fills every column
+    assert filled >= len(layouts.columns(layout))  # navigation-v1 fills every column
 
 
 def test_sensitivity_markdown(root):
@@ -112,8 +112,25 @@ def test_ablation_and_curriculum_columns(root):
     header, v1, _ = table_lines(run(root, "--layout", "ablation-reset"))
     assert [h for h in header if h.endswith(" AP")] == ["reset=actor AP", "reset=critic AP", "reset=both AP"]
     header, v1, _ = table_lines(run(root, "--layout", "curriculum"))
-    assert header[1] == "Seeds (curriculum=released-code / curriculum=paper)"
-    assert v1[1] == "3 / 3"
+    assert header[1] == "Seeds (curriculum=released-code / curriculum=per-episode / curriculum=paper)"
+    assert v1[1] == "3 / 3 / 3"
+
+
+def test_the_plain_reading_of_a_report(root):
+    """--plain-curriculum per-episode: its runs are plain dgcrl, the default reading's are labelled;
+    the curriculum layout starts with the plain reading and the unit line says which it is."""
+    text = run(root, "--layout", "curriculum", "--plain-curriculum", "per-episode")
+    header, v1, _ = table_lines(text)
+    assert header[1] == "Seeds (curriculum=per-episode / curriculum=released-code / curriculum=paper)"
+    assert "Plain dgcrl rows: --curriculum per-episode (--plain-curriculum)." in text.splitlines()[0]
+    default = methods_cells(root)
+    plain = methods_cells(root, "--plain-curriculum", "per-episode")
+    for metric in ("ap", "ap_lower", "ap_upper", "ft", "forgetting", "seeds"):
+        assert plain[V1, "dgcrl", ""][metric] == default[V1, "dgcrl", "curriculum=per-episode"][metric]
+    assert plain[V1, "dgcrl", "curriculum=released-code"]["ap"] == default[V1, "dgcrl", ""]["ap"]
+    assert plain[V1, "dgcrl", "reset=actor, curriculum=released-code"]["ap"] == (
+        default[V1, "dgcrl", "reset=actor"]["ap"])
+    assert "Plain dgcrl rows" not in run(root, "--layout", "curriculum").splitlines()[0]
 
 
 def test_latex_layout(root):
@@ -159,7 +176,7 @@ def test_replay_and_curriculum_with_the_paper(root):
     _, v1, v1_paper, _, _ = table_lines(run(root, "--layout", "curriculum", "--paper"))
     # The published dgcrl stands beside plain dgcrl (released-code); the paper has no other reading.
     assert v1_paper[3:6] == ["-6.74 [-6.87, -6.64]", "0.82 [0.77, 0.85]", "-1.31 [-2.25, -0.99]"]
-    assert v1_paper[6:] == ["not published"] * 3 and v1_paper[2] == "5 / 0"
+    assert v1_paper[6:] == ["not published"] * 6 and v1_paper[2] == "5 / 0 / 0"
 
 
 def test_unknown_layout(root, capsys):

@@ -16,8 +16,9 @@ ENV = "navigation-v1"
 
 
 def labelled(tmp_path, method, **config):
-    """The label of a run of ``method`` whose config.json holds ``config``."""
-    full = {"env": ENV, "method": method, "seed": 6, **config}
+    """The label of a run of ``method`` whose config.json holds ``config`` (written by today's
+    code unless ``config_format`` is None: a run made before 2026-12-19)."""
+    full = {"env": ENV, "method": method, "seed": 6, "config_format": 2, **config}
     return label(method, variant_of(tmp_path / "config.json", full))
 
 
@@ -27,8 +28,17 @@ def labelled(tmp_path, method, **config):
     ("dgcrl", {"reset": "both", "demo_fraction": 1.0, "curriculum": "released-code"}, "dgcrl"),
     ("dgcrl", {"demo_fraction": 0.2}, "dgcrl [demos=0.2]"),
     ("dgcrl", {"curriculum": "paper"}, "dgcrl [curriculum=paper]"),
-    ("dgcrl", {"beta_schedule": "fixed", "noise_schedule": "schedule"},
-     "dgcrl [beta=fixed, noise=schedule]"),
+    ("dgcrl", {"curriculum": "per-episode", "beta_schedule": "fixed", "noise_schedule": "schedule"},
+     "dgcrl [curriculum=per-episode, beta=fixed, noise=schedule]"),
+    # the released code's loop on navigation: beta fixed and the noise schedule are its defaults
+    ("dgcrl", {"curriculum": "released-code", "beta_schedule": "fixed", "noise_schedule": "schedule"},
+     "dgcrl"),
+    ("dgcrl", {"curriculum": "released-code", "beta_schedule": "paper"}, "dgcrl [beta=paper]"),
+    ("naive", {"noise_schedule": "constant"}, "naive"),
+    # runs made before 2026-12-19 (no config_format) ran the per-episode reading
+    ("dgcrl", {"config_format": None}, "dgcrl [curriculum=per-episode]"),
+    ("dgcrl", {"config_format": None, "curriculum": "released-code"}, "dgcrl [curriculum=per-episode]"),
+    ("dgcrl", {"config_format": None, "curriculum": "paper"}, "dgcrl [curriculum=paper]"),
     ("dgcrl", {"demos": "/data/sets/small-v1"}, "dgcrl [demos=small-v1]"),
     ("dgcrl", {"demos": str(shipped_demos_dir(ENV))}, "dgcrl"),
     ("dgcrl", {"backend": "torch", "td3": {"dtype": "float64", "hidden": [64, 64]}},

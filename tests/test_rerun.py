@@ -18,9 +18,15 @@ ROOT = Path(__file__).resolve().parents[1]
 COMMITTED = ROOT / "results" / "navigation-v3" / "campaign" / "nav3-main" / "navigation-v3"
 
 
+#: Trace fields added on 2026-12-19 (the released code's loop): a committed run made before
+#: lacks them, and its rerun holds them at their fill values.
+NEWER_FIELDS = {"tests", "passes", "additions", "repeats", "test_returns"}
+
+
 def same_results(a: Path, b: Path) -> bool:
     ra, rb = load_npz(a / "results.npz"), load_npz(b / "results.npz")
-    return ra.keys() == rb.keys() and all(np.array_equal(ra[k], rb[k], equal_nan=True) for k in ra)
+    return (ra.keys() <= rb.keys() and rb.keys() - ra.keys() <= NEWER_FIELDS
+            and all(np.array_equal(ra[k], rb[k], equal_nan=True) for k in ra))
 
 
 def test_portable_path_is_relative_within_one_tree_and_absolute_across_trees(tmp_path):

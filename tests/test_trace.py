@@ -14,6 +14,7 @@ TASKS, EPISODES = 3, 4
 
 
 def config_for(demos, **extra):
+    extra = {"curriculum": "per-episode", **extra}
     return resolve_config("navigation-v3", "dgcrl", 6, tasks=TASKS, episodes=EPISODES, hidden=(8,),
                           batch_size=32, demos=str(demos / "v3"), **extra)
 
@@ -81,6 +82,37 @@ def test_a_resumed_run_rewrites_progress_csv_without_duplicates(monkeypatch, tmp
     monkeypatch.setattr(runner._Run, "save_checkpoint", original)
     runner.run(config_for(demos), tmp_path / "run", resume=True)
     assert read_csv(tmp_path / "run" / "progress.csv") == read_csv(traced / "progress.csv")
+
+
+def test_the_released_codes_loop_resumes_to_the_same_bits(monkeypatch, tmp_path, demos):
+    """--curriculum released-code on navigation: every field in results.npz, tests counted,
+    gated tasks without a guide; an interrupted run resumed equals the uninterrupted one."""
+    config = config_for(demos, curriculum="released-code")
+    assert (config.beta_schedule, config.noise_schedule) == ("fixed", "schedule")
+    runner.run(config, tmp_path / "whole")
+    original, calls = runner._Run.save_checkpoint, []
+
+    def stop_after_one(self):
+        original(self)
+        calls.append(1)
+        if len(calls) == 1:
+            raise KeyboardInterrupt
+
+    monkeypatch.setattr(runner._Run, "save_checkpoint", stop_after_one)
+    with pytest.raises(KeyboardInterrupt):
+        runner.run(config, tmp_path / "run")
+    monkeypatch.setattr(runner._Run, "save_checkpoint", original)
+    runner.run(config, tmp_path / "run", resume=True)
+    whole, resumed = load_npz(tmp_path / "whole" / "results.npz"), load_npz(tmp_path / "run" / "results.npz")
+    assert whole.keys() == resumed.keys() >= set(trace.FIELDS)
+    for name in whole:
+        np.testing.assert_array_equal(whole[name], resumed[name])
+    guided = whole["guide_index"] >= 0
+    assert np.isfinite(whole["thresholds"][guided]).all() and np.isnan(whole["thresholds"][~guided]).all()
+    assert (whole["tests"][~guided] == 0).all()
+    # One test per 100 environment steps of each guided task.
+    steps = np.where(guided, whole["train_lengths"], 0).sum(axis=1)
+    assert (whole["tests"].sum(axis=1) == steps // 100).all()
 
 
 def test_tensorboard_without_the_extra_is_refused(monkeypatch, capsys, tmp_path, demos):

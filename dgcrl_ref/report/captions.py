@@ -19,9 +19,16 @@ def _seeds_text(settings: Settings) -> str:
     return f" Runs of seeds {', '.join(map(str, settings.seeds))} only (--seeds)." if settings.seeds else ""
 
 
+def _plain_text(settings: Settings) -> str:
+    plain = settings.plain_curriculum
+    return "" if plain == Settings.plain_curriculum else (
+        f" Plain dgcrl rows: --curriculum {plain} (--plain-curriculum).")
+
+
 def unit_line(report: Report) -> str:
-    """What one score is, what is aggregated and how the interval is drawn (and --seeds)."""
-    return _unit_text(report) + _seeds_text(report.settings)
+    """What one score is, what is aggregated and how the interval is drawn (and --seeds,
+    --plain-curriculum)."""
+    return _unit_text(report) + _seeds_text(report.settings) + _plain_text(report.settings)
 
 
 def _unit_text(report: Report) -> str:

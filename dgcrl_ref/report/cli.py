@@ -12,6 +12,7 @@ from pathlib import Path
 
 from dgcrl_ref import commandline, provenance
 from dgcrl_ref.io import save_bytes
+from dgcrl_ref.report.output import add_plain_curriculum
 from dgcrl_ref.report.plots import MAX_PLOT_POINTS, plot_returns
 from dgcrl_ref.report.rows import build_report
 from dgcrl_ref.report.sweeps import missing_points
@@ -49,6 +50,7 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--paper", action="store_true",
                    help="show the paper's published values (Yang et al.) beside ours")
     commandline.add_seeds_filter(p)
+    add_plain_curriculum(p)
     return p
 
 
@@ -140,11 +142,11 @@ def _write(args, table: str, runs: list[Run], plots: bool) -> None:
 def _run(argv) -> int:
     args = _parser().parse_args(argv)
     settings = Settings(args.unit, args.reps, args.seed, args.ft_ceiling, args.forgetting,
-                        args.layout, args.paper, tuple(args.seeds))
+                        args.layout, args.paper, tuple(args.seeds), args.plain_curriculum)
     _check_output(args.out, "--out", folder=False)
     _check_output(args.plot_dir, "--plot-dir", folder=True)
     _check_memory(args.reps, 1)
-    runs = load_runs(args.run_dirs, settings.seeds)
+    runs = load_runs(args.run_dirs, settings.seeds, settings.plain_curriculum)
     plots = _plot_base(args) is not None and _has_matplotlib()
     _check_memory(args.reps, _largest_scores(runs, args.unit, plots))
     report = build_report(runs, settings, tuple(missing_points(args.run_dirs, settings.seeds)))

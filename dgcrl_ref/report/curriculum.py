@@ -33,6 +33,7 @@ from dgcrl_ref.report.output import bundle_parser, save_figure, write_bundle
 from dgcrl_ref.report.plots import line_name, plot_panel
 from dgcrl_ref.report.runs import Run, find_run_dirs, load_run, of_seeds
 from dgcrl_ref.report.unfinished import checkpoint_folder
+from dgcrl_ref.report.variants import PLAIN_CURRICULUM
 from dgcrl_ref.repository import Repository
 
 PROG = "python -m dgcrl_ref.report.curriculum"
@@ -104,17 +105,21 @@ def load_traced(run: Run) -> Traced:
         wrong = next(name for name in shapes if shapes[name] != expected[name])
         raise ReportError(f"{path}: {wrong} has shape {shapes[wrong]}, expected {expected[wrong]} "
                           f"(the finished tasks' learning_curves {run.curves.shape})")
-    added = part["added"].sum(axis=1)
+    # Runs made since 2026-12-19 count each task's additions (the released code's loop can add
+    # several in one episode); older ones flag episodes that added one.
+    counts = arrays.get("additions")
+    added = (counts[:k] if counts is not None else part["added"]).sum(axis=1)
     sizes = _initial_size(run, repository, int(added.sum())) + np.cumsum(added)
     return Traced(run, part["learning_curves"], part["horizons"], part["thresholds"],
                   part["rolled_back"].astype(bool), part["initial_thresholds"], sizes,
                   added.astype(int), got.get("p_final"))
 
 
-def load_traced_runs(paths, seeds: tuple[int, ...] = ()) -> list[Traced]:
-    """Every dgcrl run at or below ``paths`` (of ``seeds``, when given); ReportError when there
-    is none."""
-    runs = of_seeds([load_run(p) for p in find_run_dirs(paths)], seeds, paths)
+def load_traced_runs(paths, seeds: tuple[int, ...] = (),
+                     plain_curriculum: str = PLAIN_CURRICULUM) -> list[Traced]:
+    """Every dgcrl run at or below ``paths`` (of ``seeds``, when given), those of
+    ``plain_curriculum`` unlabelled; ReportError when there is none."""
+    runs = of_seeds([load_run(p, plain_curriculum) for p in find_run_dirs(paths)], seeds, paths)
     traced = [load_traced(run) for run in runs if run.method == GUIDED_METHOD]
     if not traced:
         raise ReportError(f"no {GUIDED_METHOD} runs under {', '.join(map(str, paths))}")
@@ -227,12 +232,15 @@ def plot(traced: list[Traced], base: Path, *, reps: int, seed: int) -> list[Path
                 ax.set(title=env, xlabel=xlabel, ylabel=ylabel)
         axes[row, 0].legend(fontsize="x-small")
         axes[row, 1].yaxis.set_major_locator(MaxNLocator(integer=True))  # sizes are counts
+        low, high = axes[row, 1].get_ylim()
+        if high - low < 2:  # a flat size (nothing added): a range the integer ticks can mark
+            axes[row, 1].set_ylim(np.floor(low) - 1, np.ceil(high) + 1)
     return save_figure(fig, base)
 
 
 def _run(argv: list[str]) -> int:
     args = bundle_parser(PROG, __doc__.split("\n\n")[0]).parse_args(argv)
-    traced = load_traced_runs(args.run_dirs, tuple(args.seeds))
+    traced = load_traced_runs(args.run_dirs, tuple(args.seeds), args.plain_curriculum)
     table = markdown(traced)
     numbers = {"dips": [dip(t) for t in traced],
                "worst_tasks": {f"{env} {label}": worst_tasks(g)

@@ -8,8 +8,8 @@ over the line's seeds with a 95% stratified bootstrap band. One row per env; its
 
 - **methods**: the plain run of every method (no variant), the reference included;
 - **ablation-reset**, **sensitivity**, **curriculum**: the columns of the paper's layout of that
-  name (:data:`~dgcrl_ref.report.layouts.COLUMNS`; plain dgcrl stands for "both", "1.0" and
-  "released-code"), drawn only when a run of one of its variants is there.
+  name (:func:`~dgcrl_ref.report.layouts.columns`; plain dgcrl stands for "both", "1.0" and
+  the ``--plain-curriculum`` reading), drawn only when a run of one of its variants is there.
 
 The table gives, per line, the seeds, the tasks every seed finished (the curves average over
 those), and the IQM over seeds of the curve's first point, its lowest point (the dip) with
@@ -23,28 +23,31 @@ from pathlib import Path
 import numpy as np
 
 from dgcrl_ref import commandline, metrics, stats
-from dgcrl_ref.report.layouts import COLUMNS
+from dgcrl_ref.report.layouts import columns
 from dgcrl_ref.report.output import bundle_parser, save_figure, write_bundle
 from dgcrl_ref.report.plots import line_name, plot_panel
 from dgcrl_ref.report.runs import Run, groups, load_runs
+from dgcrl_ref.report.variants import PLAIN_CURRICULUM
 
 PROG = "python -m dgcrl_ref.report.figure"
 METHODS_PANEL = "methods"
 STUDY_PANELS = ("ablation-reset", "sensitivity", "curriculum")
 
 
-def panels(runs: list[Run]) -> dict[tuple[str, str], dict[str, list[Run]]]:
+def panels(runs: list[Run], plain_curriculum: str = PLAIN_CURRICULUM) -> dict[tuple[str, str], dict[str, list[Run]]]:
     """{(env, panel): {line title: runs}}, envs sorted, panels in the order of the module
-    docstring, a study panel only when one of its variants has runs."""
+    docstring, a study panel only when one of its variants has runs (``plain_curriculum``: the
+    reading of the runs loaded as plain)."""
     grouped = groups(runs)
     out: dict[tuple[str, str], dict[str, list[Run]]] = {}
     for env in sorted({env for env, _, _ in grouped}):
         out[env, METHODS_PANEL] = {method: g for (e, method, variant), g in sorted(grouped.items())
                                    if e == env and variant == ()}
         for name in STUDY_PANELS:
-            lines = {c.title: grouped[env, c.method, c.variant] for c in COLUMNS[name]
+            study = columns(name, plain_curriculum)
+            lines = {c.title: grouped[env, c.method, c.variant] for c in study
                      if (env, c.method, c.variant) in grouped}
-            if any(c.variant and c.title in lines for c in COLUMNS[name]):
+            if any(c.variant and c.title in lines for c in study):
                 out[env, name] = lines
     return {key: lines for key, lines in out.items() if lines}
 
@@ -65,9 +68,9 @@ def line_numbers(curves: np.ndarray) -> dict:
             "mean": stats.iqm(means)}
 
 
-def numbers(runs: list[Run]) -> list[dict]:
+def numbers(runs: list[Run], plain_curriculum: str = PLAIN_CURRICULUM) -> list[dict]:
     rows = []
-    for (env, panel), lines in panels(runs).items():
+    for (env, panel), lines in panels(runs, plain_curriculum).items():
         for title, group in lines.items():
             curves, done = average_curves(group)
             rows.append({"env": env, "panel": panel, "line": title, "seeds": len(group),
@@ -86,11 +89,12 @@ def markdown(rows: list[dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def plot(runs: list[Run], base: Path, *, reps: int, seed: int) -> list[Path]:
+def plot(runs: list[Run], base: Path, *, reps: int, seed: int,
+         plain_curriculum: str = PLAIN_CURRICULUM) -> list[Path]:
     """One row per env, one panel per experiment with runs (module docstring)."""
     from matplotlib.figure import Figure
 
-    by_panel = panels(runs)
+    by_panel = panels(runs, plain_curriculum)
     envs = sorted({env for env, _ in by_panel})
     width = max(sum(e == env for e, _ in by_panel) for env in envs)
     fig = Figure(figsize=(4.6 * width, 3.6 * len(envs)), layout="constrained")
@@ -114,10 +118,11 @@ def plot(runs: list[Run], base: Path, *, reps: int, seed: int) -> list[Path]:
 
 def _run(argv: list[str]) -> int:
     args = bundle_parser(PROG, __doc__.split("\n\n")[0]).parse_args(argv)
-    runs = load_runs(args.run_dirs, tuple(args.seeds))
-    rows = numbers(runs)
+    runs = load_runs(args.run_dirs, tuple(args.seeds), args.plain_curriculum)
+    rows = numbers(runs, args.plain_curriculum)
     write_bundle(args.out, markdown(rows), rows,
-                 lambda base: plot(runs, base, reps=args.reps, seed=args.seed))
+                 lambda base: plot(runs, base, reps=args.reps, seed=args.seed,
+                                   plain_curriculum=args.plain_curriculum))
     return 0
 
 

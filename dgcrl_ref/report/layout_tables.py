@@ -19,7 +19,7 @@ OURS = "dgcrl_ref"
 
 def _columns(report: Report):
     layout = report.settings.layout
-    return layouts.COLUMNS[layout], layouts.SHOWN[layout]
+    return layouts.columns(layout, report.settings.plain_curriculum), layouts.SHOWN[layout]
 
 
 def _header(report: Report, source: bool) -> list[str]:

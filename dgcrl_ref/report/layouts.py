@@ -7,7 +7,7 @@ layout          columns                                                        p
 replay          AP of itr, etr, dgcrl                                          replay baselines
 sensitivity     dgcrl with --demos 0.2, 0.6, 1.0 (1.0: plain dgcrl), AP/FT/F  sensitivity
 ablation-reset  dgcrl with --reset actor, critic, both (both: plain dgcrl)     reset ablation
-curriculum      dgcrl with --curriculum released-code (plain), paper           (none)
+curriculum      dgcrl under each --curriculum, the plain one first (none)
 ==============  =============================================================  ==================
 
 A column matches the rows of exactly that method and variant; a missing one is ``n/a (no runs)``.
@@ -17,6 +17,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from dgcrl_ref.curriculum import CURRICULA
 from dgcrl_ref.report.cells import METRICS, Row
 from dgcrl_ref.report.rows import Report
 from dgcrl_ref.report.variants import Variant, label
@@ -48,8 +49,6 @@ COLUMNS = {
                     _dgcrl("demos=0.6", "demo_fraction", "0.6"), Column("demos=1.0", "dgcrl")),
     "ablation-reset": (_dgcrl("reset=actor", "reset", "actor"),
                        _dgcrl("reset=critic", "reset", "critic"), Column("reset=both", "dgcrl")),
-    "curriculum": (Column("curriculum=released-code", "dgcrl"),
-                   _dgcrl("curriculum=paper", "curriculum", "paper")),
 }
 #: The metrics each column group shows: the paper's replay table gives AP only.
 SHOWN = {"replay": ("ap",), "sensitivity": METRICS, "ablation-reset": METRICS, "curriculum": METRICS}
@@ -67,16 +66,26 @@ class Line:
     rows: tuple[Row | None, ...]
 
 
+def columns(layout: str, plain_curriculum: str = CURRICULA[0]) -> tuple[Column, ...]:
+    """The column groups of ``layout``; ``curriculum``: the plain runs' reading
+    (``plain_curriculum``), then the other readings in :data:`CURRICULA` order."""
+    if layout != "curriculum":
+        return COLUMNS[layout]
+    others = [c for c in CURRICULA if c != plain_curriculum]
+    return (Column(f"curriculum={plain_curriculum}", "dgcrl"),
+            *(_dgcrl(f"curriculum={c}", "curriculum", c) for c in others))
+
+
 def layout_lines(report: Report) -> list[Line]:
     """One line per env of the report, envs sorted."""
-    columns = COLUMNS[report.settings.layout]
+    groups = columns(report.settings.layout, report.settings.plain_curriculum)
     by_group = {(row.env, row.method, row.variant): row for row in report.rows}
     envs = sorted({row.env for row in report.rows})
-    return [Line(env, tuple(by_group.get((env, c.method, c.variant)) for c in columns))
+    return [Line(env, tuple(by_group.get((env, c.method, c.variant)) for c in groups))
             for env in envs]
 
 
 def left_out(report: Report) -> list[Row]:
     """The rows of the report that no column of the layout shows."""
-    shown = {(c.method, c.variant) for c in COLUMNS[report.settings.layout]}
+    shown = {(c.method, c.variant) for c in columns(report.settings.layout, report.settings.plain_curriculum)}
     return [row for row in report.rows if (row.method, row.variant) not in shown]

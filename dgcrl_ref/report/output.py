@@ -8,6 +8,7 @@ from io import BytesIO
 from pathlib import Path
 
 from dgcrl_ref import commandline
+from dgcrl_ref.curriculum import CURRICULA
 from dgcrl_ref.io import save_bytes, save_json
 
 FIGURE_FORMATS = (".png", ".pdf")
@@ -56,4 +57,13 @@ def bundle_parser(prog: str, description: str) -> commandline.ArgumentParser:
                    help="bootstrap replicates of the figure's bands (default 2000)")
     p.add_argument("--seed", type=commandline.seed, default=0, help="bootstrap seed (default 0)")
     commandline.add_seeds_filter(p)
+    add_plain_curriculum(p)
     return p
+
+
+def add_plain_curriculum(p) -> None:
+    """``--plain-curriculum``: the reading of Algorithm 1 whose dgcrl runs are unlabelled."""
+    p.add_argument("--plain-curriculum", choices=CURRICULA, default=CURRICULA[0],
+                   help="the reading of Algorithm 1 whose dgcrl runs are plain, i.e. carry no "
+                        "curriculum label (default released-code; per-episode for runs made "
+                        "before 2026-12-19, such as results/navigation-v3/campaign)")

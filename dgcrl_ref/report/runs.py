@@ -20,7 +20,7 @@ from dgcrl_ref.checkpoint import LATEST
 from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.report import unfinished
 from dgcrl_ref.report.files import ReportError, arrays_of, finite, read
-from dgcrl_ref.report.variants import REFERENCE, Variant, label, shared_context, variant_of
+from dgcrl_ref.report.variants import PLAIN_CURRICULUM, REFERENCE, Variant, label, shared_context, variant_of
 
 __all__ = ["REFERENCE", "ReportError", "Run", "find_run_dirs", "groups", "load_run", "load_runs"]
 
@@ -128,11 +128,12 @@ def _results(npz: Path) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     return curves, end, final
 
 
-def load_run(path: Path) -> Run:
-    """Read and check one run directory; any problem raises ReportError naming the file."""
+def load_run(path: Path, plain_curriculum: str = PLAIN_CURRICULUM) -> Run:
+    """Read and check one run directory; any problem raises ReportError naming the file.
+    Runs of ``plain_curriculum`` are plain (:func:`variants.variant_of`)."""
     path = Path(path)
     config = _config(path / "config.json")
-    variant = variant_of(path / "config.json", config)
+    variant = variant_of(path / "config.json", config, plain_curriculum)
     if (path / "results.npz").is_file() or (path / "results.npz").is_symlink():
         curves, end, final = _results(path / "results.npz")
         tasks = curves.shape[0]
@@ -173,14 +174,14 @@ def of_seeds(runs: list[Run], seeds: tuple[int, ...], paths) -> list[Run]:
     return kept
 
 
-def load_runs(paths, seeds: tuple[int, ...] = ()) -> list[Run]:
+def load_runs(paths, seeds: tuple[int, ...] = (), plain_curriculum: str = PLAIN_CURRICULUM) -> list[Run]:
     """Load every run under ``paths`` (only those of ``seeds``, when given); two runs of one
     (env, method, variant, seed) are an error.
 
     Context settings that every run of an env shares (:func:`variants.shared_context`) leave
     the runs' variants and go to their ``context``, so the env's plain runs are those of the
     comparison (e.g. all started from ``--demos paper-level``)."""
-    runs = of_seeds([load_run(path) for path in find_run_dirs(paths)], seeds, paths)
+    runs = of_seeds([load_run(path, plain_curriculum) for path in find_run_dirs(paths)], seeds, paths)
     runs = _without_shared_context(runs)
     seen: dict[tuple, Path] = {}
     for run in runs:

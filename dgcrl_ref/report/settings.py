@@ -7,6 +7,8 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+from dgcrl_ref.curriculum import CURRICULA
+
 #: Confidence of every interval: 95%, as in Agarwal et al. (2021) and the paper's section 5.
 CONFIDENCE = 0.95
 
@@ -34,7 +36,7 @@ LAYOUTS = {
     "replay": "per env, the AP of itr, etr and dgcrl (the paper's replay baselines)",
     "sensitivity": "per env, dgcrl with --demos 0.2, 0.6 and 1.0 (the paper's sensitivity study)",
     "ablation-reset": "per env, dgcrl with --reset actor, critic and both (the paper's ablation)",
-    "curriculum": "per env, dgcrl with --curriculum released-code and paper",
+    "curriculum": "per env, dgcrl under each reading of Algorithm 1 (--curriculum), the plain one first",
 }
 
 
@@ -52,10 +54,14 @@ class Settings:
     paper: bool = False
     #: Only the runs of these seeds; empty: every run found.
     seeds: tuple[int, ...] = ()
+    #: The reading of Algorithm 1 whose dgcrl runs are plain (unlabelled): the default
+    #: released-code; per-episode for runs made before 2026-12-19 (SPEC section 3).
+    plain_curriculum: str = CURRICULA[0]
 
     def __post_init__(self) -> None:
         for name, choices in (("unit", UNITS), ("ft_ceiling", FT_CEILINGS),
-                              ("forgetting", FORGETTING_READINGS), ("layout", LAYOUTS)):
+                              ("forgetting", FORGETTING_READINGS), ("layout", LAYOUTS),
+                              ("plain_curriculum", CURRICULA)):
             if getattr(self, name) not in choices:
                 raise ValueError(f"{name} must be one of {', '.join(choices)}, got {getattr(self, name)!r}")
         if isinstance(self.reps, bool) or not isinstance(self.reps, int) or self.reps < 1:

@@ -10,9 +10,10 @@ config.json key     label        default
 ==================  ===========  =======================================================
 reset               reset        ``both`` (naive: ``none``)
 demo_fraction       demos        1.0 (the whole initial repository)
-curriculum          curriculum   ``released-code`` (also when absent: runs made before it)
-beta_schedule       beta         ``paper``
-noise_schedule      noise        ``constant``
+curriculum          curriculum   ``released-code``, or the report's ``--plain-curriculum``
+                                 (runs made before 2026-12-19 record ``per-episode``)
+beta_schedule       beta         ``fixed`` for released-code on navigation, else ``paper``
+noise_schedule      noise        ``schedule`` for released-code dgcrl on navigation, else ``constant``
 demos               demos        null, or the set shipped for the env; else its folder name
 backend             backend      ``numpy``
 td3.dtype           dtype        ``float32`` (:class:`dgcrl_ref.learner.TD3Config`)
@@ -28,12 +29,15 @@ from __future__ import annotations
 from pathlib import Path
 
 from dgcrl_ref.config import DEFAULTS as RUN_DEFAULTS
-from dgcrl_ref.config import OPTIONS_BY_METHOD
+from dgcrl_ref.config import OPTIONS_BY_METHOD, schedule_defaults, stored_curriculum
+from dgcrl_ref.presets import PRESETS
 from dgcrl_ref.initial_demos import shipped_demos_dir
 from dgcrl_ref.learner import TD3Config
 from dgcrl_ref.report.files import ReportError
 
 REFERENCE = "reference"
+#: The reading of Algorithm 1 whose dgcrl runs are plain unless a report says otherwise.
+PLAIN_CURRICULUM = RUN_DEFAULTS["curriculum"]
 #: config.json key -> the name a label gives it (the run command's flag), in label order.
 LABELS = {
     "reset": "reset", "demo_fraction": "demos", "curriculum": "curriculum",
@@ -90,19 +94,30 @@ def _text(path: Path, env: str, key: str, value) -> str | None:
     return value
 
 
-def variant_of(path: Path, config: dict) -> Variant:
-    """The settings of a run's config.json (at ``path``) that differ from its method's defaults."""
+def variant_of(path: Path, config: dict, plain_curriculum: str = PLAIN_CURRICULUM) -> Variant:
+    """The settings of a run's config.json (at ``path``) that differ from its method's defaults;
+    runs of ``plain_curriculum`` carry no curriculum label."""
     method, env = config["method"], config["env"]
     variant = []
     for key in _used_by(method):
-        value = _raw(config, key)
+        value = stored_curriculum(config) if key == "curriculum" else _raw(config, key)
         if value is None:  # absent (older runs) or null: the default
             continue
         text = _text(path, env, key, value)
-        default = "none" if (key, method) == ("reset", "naive") else DEFAULTS[key]
+        default = plain_curriculum if key == "curriculum" else _default(key, method, env, config)
         if text is not None and text != default:
             variant.append((key, text))
     return tuple(variant)
+
+
+def _default(key: str, method: str, env: str, config: dict) -> str:
+    """The label text of ``key``'s default for this run: naive's reset is none; beta and noise
+    follow the run's reading and env (:func:`dgcrl_ref.config.schedule_defaults`)."""
+    if (key, method) == ("reset", "naive"):
+        return "none"
+    if key in ("beta_schedule", "noise_schedule") and env in PRESETS:
+        return schedule_defaults(env, method, stored_curriculum(config))[key]
+    return DEFAULTS[key]
 
 
 def label(method: str, variant: Variant) -> str:

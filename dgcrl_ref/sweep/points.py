@@ -57,9 +57,9 @@ CAMPAIGNS: dict[str, tuple[str, Grid]] = {
                           "(100% is main's dgcrl)",
                           Grid(NAVIGATION, ("dgcrl",), PAPER_SEEDS, {"demos": (0.2, 0.6)},
                                PAPER_SET, with_reference=False)),
-    "curriculum": ("the two readings of Algorithm 1: dgcrl with --curriculum paper "
+    "curriculum": ("the readings of Algorithm 1: dgcrl with --curriculum per-episode and paper "
                    "(released-code is main's dgcrl)",
-                   Grid(NAVIGATION, ("dgcrl",), PAPER_SEEDS, {"curriculum": ("paper",)},
+                   Grid(NAVIGATION, ("dgcrl",), PAPER_SEEDS, {"curriculum": ("per-episode", "paper")},
                         PAPER_SET, with_reference=False)),
 }
 """Named campaigns: a description and the grid that regenerates one of the paper's tables."""
