@@ -135,10 +135,15 @@ def _parser() -> commandline.ArgumentParser:
     rec.add_argument("--seed", type=commandline.seed, default=0,
                      help="seed of the initial parameters and of the stream (default 0)")
     cur = sub.add_parser("curriculum", help="replay our curriculum's rules on another "
-                         "implementation's per-episode trace (SPEC.md section 6)")
-    cur.add_argument("trace", type=Path, help="a CSV trace in progress.csv's columns")
-    cur.add_argument("--curriculum", required=True, choices=["per-episode", "paper"],
+                         "implementation's per-episode or per-test trace (SPEC.md section 6)")
+    cur.add_argument("trace", type=Path, help="a CSV trace: progress.csv's columns (per-episode, "
+                     "paper) or one row per test (released-code)")
+    cur.add_argument("--curriculum", required=True, choices=["released-code", "per-episode", "paper"],
                      help="the reading of Algorithm 1 whose rules to replay")
+    cur.add_argument("--branch", choices=["navigation", "locomotion"], default="navigation",
+                     help="released-code: the released code's branch (default navigation)")
+    cur.add_argument("--horizon", type=commandline.positive_int, default=100,
+                     help="released-code: the episode horizon H (default 100)")
     cur.add_argument("--delta-h", type=commandline.non_negative_int, required=True,
                      help="Delta_h, the rollback step of the run that wrote the trace (table A.1)")
     rep = sub.add_parser("replay", help="replay a stream file on an installed backend")
@@ -183,7 +188,7 @@ def _curriculum(args) -> int:
     why) when they are not; a malformed trace is bad input (2)."""
     from dgcrl_ref.curriculum_check import check
 
-    difference = check(args.trace, args.curriculum, args.delta_h)
+    difference = check(args.trace, args.curriculum, args.delta_h, args.branch, args.horizon)
     if difference is None:
         print(f"{args.trace}: every decision agrees with --curriculum {args.curriculum}")
         return 0

@@ -45,6 +45,10 @@ from dgcrl_ref.rollout import episode_ends, horizon, run_episode
 TEST_EVERY = 100
 """Environment steps of the task between two tests (DGTD3.py lines 409 and 498,
 ``global_step % 100 == 0``; DG_train.py sets ``global_step = 0`` at each task)."""
+TEST_COLUMNS = ("task", "episode", "test_returns", "thresholds", "betas", "horizons", "guide_length",
+                "test_lengths", "passed", "joined")
+"""One test's row: where it was made, R, r_thr, beta_e, h and the guide's length before it, the
+test rollout's length, and what it decided (SPEC.md section 6, "Cross-checking a curriculum")."""
 NAVIGATION_GATE = -25.0
 """Navigation tasks whose selected r_thr is not above this train plain TD3 without a guide
 (DG_train.py, the navigation block: ``if disc_ret_thres > -25``)."""
@@ -62,10 +66,13 @@ class Guide:
 
 def learn_task(i: int, env, eval_env, learner, buffer, repository: Repository,
                config: CurriculumConfig, rng: np.random.Generator,
-               on_episode: Callable[[int, dict], None] | None = None) -> TaskRecord:
+               on_episode: Callable[[int, dict], None] | None = None,
+               on_test: Callable[[dict], None] | None = None) -> TaskRecord:
     """Task M_i as the released code runs it (module docstring); ``eval_env`` holds the same
     task as ``env`` and takes every test and learning-curve rollout, so that a test in the
-    middle of an episode leaves the training rollout where it was."""
+    middle of an episode leaves the training rollout where it was. ``on_test`` is told each
+    test's row (:data:`TEST_COLUMNS`), as ``crosscheck curriculum --curriculum released-code``
+    reads them."""
     reset_learner(learner, buffer, config.reset)                      # (reset strategy)
     selection = repository.select(env, learner.act)                  # 3-4: guide and r_thr
     r_thr = selection.threshold
@@ -97,7 +104,7 @@ def learn_task(i: int, env, eval_env, learner, buffer, repository: Repository,
             train_rewards.append(float(reward))
             obs, steps = next_obs, steps + 1
             if steps_of_task % TEST_EVERY == 0:
-                _test(guide, eval_env, learner, repository, config, i, e, H, row)
+                _test(guide, eval_env, learner, repository, config, i, e, H, row, on_test)
             if truncated or episode_ends(steps, bool(terminated), H):
                 break
         curve = run_episode(eval_env, learner.act, guide.actions, guide.h)  # the curve point
@@ -109,7 +116,7 @@ def learn_task(i: int, env, eval_env, learner, buffer, repository: Repository,
 
 
 def _test(guide: Guide, eval_env, learner, repository: Repository, config: CurriculumConfig,
-          i: int, e: int, H: int, row: dict) -> None:
+          i: int, e: int, H: int, row: dict, on_test: Callable[[dict], None] | None = None) -> None:
     """One test (lines 10-13 as the released code makes them), updating ``guide`` and ``row``."""
     test = run_episode(eval_env, learner.act, guide.actions, guide.h)   # 10: the test rollout
     beta_e = schedule.beta(e + 1, config.episodes, guide.r_thr, config.beta_schedule)
@@ -117,6 +124,9 @@ def _test(guide: Guide, eval_env, learner, repository: Repository, config: Curri
                                      config.delta_h, len(test.actions), len(guide.actions), H)
     row.update(tests=row["tests"] + 1, passes=row["passes"] + outcome.passed,
                test_returns=test.ret, betas=beta_e)
+    if on_test is not None:
+        on_test(dict(zip(TEST_COLUMNS, (i, e, test.ret, guide.r_thr, beta_e, guide.h, len(guide.actions),
+                                        len(test.actions), outcome.passed, outcome.joins))))
     if outcome.joins:                                                 # 12: add the demonstration
         new = test.actions
         if new.shape == guide.actions.shape and np.array_equal(new, guide.actions):

@@ -78,3 +78,89 @@ def test_a_malformed_trace_is_bad_input(traces, tmp_path, capsys, mangle, messag
     trace = write(tmp_path / "bad.csv", mangle(rows(traces / "paper" / "progress.csv")))
     assert crosscheck.main(["curriculum", str(trace), "--curriculum", "paper", "--delta-h", "5"]) == 2
     assert message in capsys.readouterr().err
+
+
+# --------------------------------------------------------------------------- released-code: tests
+
+
+@pytest.fixture(scope="module", params=["navigation", "locomotion"])
+def test_trace(request, tmp_path_factory):
+    """(branch, path): one row per test of the released code's loop on 2 tasks of a point env
+    (horizon 15, a test every 4 steps, Delta_h = 2; seed 3 makes tests that pass, fail and
+    join under both branches), written from released_loop's ``on_test``."""
+    import numpy as np
+    from fakes import LinearLearner, make_point_env
+    from test_released_loop import H, task_repository
+
+    from dgcrl_ref import released_loop
+    from dgcrl_ref.curriculum import CurriculumConfig
+    from dgcrl_ref.replay import ReplayBuffer
+
+    branch, rows_ = request.param, []
+    rng = np.random.default_rng(3)
+    goal = rng.uniform(-1, 1, 2)
+    repo = task_repository(rng, goal)
+    learner = LinearLearner(2, 2, 1.0, rng=np.random.default_rng(4))
+    buffer = ReplayBuffer(2, 2, 10_000)
+    config = CurriculumConfig(episodes=10, delta_h=2, batch_size=8, exploration_noise=0.3,
+                              reset="none", curriculum="released-code", branch=branch)
+    original, released_loop.TEST_EVERY = released_loop.TEST_EVERY, 4
+    try:
+        for i, task in enumerate([goal, 0.9 * goal]):
+            env, eval_env = make_point_env(H), make_point_env(H)
+            env.unwrapped.set_task(task)
+            eval_env.unwrapped.set_task(task)
+            released_loop.learn_task(i, env, eval_env, learner, buffer, repo, config,
+                                     np.random.default_rng(8 + i), on_test=rows_.append)
+    finally:
+        released_loop.TEST_EVERY = original
+    assert any(r["passed"] for r in rows_) and any(r["joined"] for r in rows_)
+    assert any(not r["passed"] for r in rows_)
+    table = [{k: (int(v) if isinstance(v, (bool, np.bool_)) else v) for k, v in r.items()} for r in rows_]
+    return branch, write(tmp_path_factory.mktemp("tests") / f"{branch}.csv", table)
+
+
+def released(trace, branch, *extra):
+    return crosscheck.main(["curriculum", str(trace), "--curriculum", "released-code",
+                            "--delta-h", "2", "--branch", branch, "--horizon", str(15), *extra])
+
+
+def test_our_own_test_rows_agree(test_trace, capsys):
+    branch, trace = test_trace
+    assert released(trace, branch) == 0
+    assert "every decision agrees with --curriculum released-code" in capsys.readouterr().out
+
+
+def test_the_other_branch_is_told_apart(test_trace, capsys):
+    branch, trace = test_trace
+    other = "locomotion" if branch == "navigation" else "navigation"
+    assert released(trace, other) == 1
+    assert "first difference" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize("column", ["passed", "joined"])
+def test_one_flipped_test_is_found_at_its_row(test_trace, tmp_path, capsys, column):
+    branch, trace = test_trace
+    table = rows(trace)
+    k = next(i for i, r in enumerate(table) if r[column] == "1")
+    table[k][column] = "0"
+    assert released(write(tmp_path / "flipped.csv", table), branch) == 1
+    out = capsys.readouterr().out
+    assert f"line {k + 2} (task {table[k]['task']}, episode {table[k]['episode']})" in out
+    assert "we decide" in out
+
+
+def test_a_changed_threshold_is_found_after_the_test_that_set_it(test_trace, tmp_path, capsys):
+    branch, trace = test_trace
+    table = rows(trace)
+    k = next(i for i in range(1, len(table)) if table[i]["task"] == table[i - 1]["task"])
+    table[k]["thresholds"] = repr(float(table[k]["thresholds"]) - 1.0)
+    assert released(write(tmp_path / "thr.csv", table), branch) == 1
+    assert f"line {k + 1} " in capsys.readouterr().out
+
+
+def test_a_malformed_test_row_is_bad_input(test_trace, tmp_path, capsys):
+    branch, trace = test_trace
+    table = [{k: v for k, v in r.items() if k != "test_lengths"} for r in rows(trace)]
+    assert released(write(tmp_path / "bad.csv", table), branch) == 2
+    assert "missing column(s) test_lengths" in capsys.readouterr().err
