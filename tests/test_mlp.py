@@ -7,6 +7,7 @@ import pytest
 
 from dgcrl_ref.layers import matmul_into
 from dgcrl_ref.mlp import MLP, Workspace, init_params, num_params, param_layout
+from gradcheck import numeric_grad
 
 # (sizes, layer_norm, max_action): a bare Linear with each head, one hidden layer (ReLU, or
 # LayerNorm + ReLU), and a full actor / critic shape.
@@ -39,21 +40,6 @@ def loss_and_grads(mlp, x, c):
     loss = float(np.sum(c * y))
     dx = mlp.backward(c, param_grads=True, input_grad=True).copy()
     return loss, mlp.grads.copy(), dx
-
-
-def numeric_grad(f, v, h=1e-6):
-    """Central differences of the scalar f() w.r.t. every entry of the array v (in place)."""
-    grad = np.zeros_like(v)
-    flat, gflat = v.reshape(-1), grad.reshape(-1)
-    for k in range(flat.size):
-        old = flat[k]
-        flat[k] = old + h
-        up = f()
-        flat[k] = old - h
-        down = f()
-        flat[k] = old
-        gflat[k] = (up - down) / (2 * h)
-    return grad
 
 
 @pytest.mark.parametrize("sizes,layer_norm,max_action", CASES)
