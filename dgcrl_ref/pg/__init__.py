@@ -12,6 +12,11 @@ and LLIRL, as run by the LLIRL code, github.com/HeyuanMingong/llirl), written in
 - LLIRL's environment clustering: the CRP prior and posterior (:mod:`~dgcrl_ref.pg.crp`) and the
   mixture of environment models with one EM step per task (:mod:`~dgcrl_ref.pg.env_models`).
 
-The five methods on the command line (config, results, checkpoints, resume) are not built yet:
-these are their parts, each tested against finite differences, hand-worked numbers and torch.
+- the five methods as task loops over a sequence, one module each: :mod:`~dgcrl_ref.pg.naive`
+  (``pg-naive``), :mod:`~dgcrl_ref.pg.robust`, :mod:`~dgcrl_ref.pg.adaptive`,
+  :mod:`~dgcrl_ref.pg.maml_method`, :mod:`~dgcrl_ref.pg.llirl`, on the shared pieces of
+  :mod:`~dgcrl_ref.pg.protocol` (p_i: the mean return of 16 stochastic rollouts).
+
+Not built yet: the methods on the command line (config.json, results.npz, checkpoints, resume,
+sweeps, report). Each part is tested against finite differences, hand-worked numbers and torch.
 """

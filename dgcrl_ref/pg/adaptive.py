@@ -1,0 +1,36 @@
+"""The paper's "Adaptive" baseline (LLIRL ``baselines.py``:147-178): Robust Policy with an LSTM policy.
+
+Exactly the procedure of :mod:`dgcrl_ref.pg.robust` (domain-randomised pre-training for
+``num_iter`` iterations, then per task reload the pre-trained weights and fine-tune ``num_iter``
+iterations with a learner made once), with the policy :class:`~dgcrl_ref.pg.lstm.LSTMPolicy`:
+Linear(state, 200) + ReLU, LSTM(200), ReLU, Linear mean, state-independent std, reading the last
+5 observations of its episode with its state zeroed on every call (``baselines.py``:149, :163
+``NormalLSTMPolicy``; sampled and trained with ``recurrent=True``, :157, :159, :173, :175). The
+learner is the domain's (REINFORCE on navigation, PPO on MuJoCo), as for every other method.
+
+Metrics (:mod:`dgcrl_ref.pg.protocol`): as Robust's, p_i(T) with the policy fine-tuned on the last task.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from dgcrl_ref.pg.lstm import EMBED_SIZE, HIDDEN_SIZE, LSTMPolicy
+from dgcrl_ref.pg.protocol import OnIteration, PGResult, dims
+from dgcrl_ref.pg.robust import run_domain_randomised
+from dgcrl_ref.pg.sampler import BATCH_SIZE
+
+METHOD = "adaptive"
+
+
+def run(env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
+        embed_size: int = EMBED_SIZE, hidden_size: int = HIDDEN_SIZE,
+        pretrain_iterations: int | None = None, batch_size: int = BATCH_SIZE,
+        env_kwargs: dict | None = None, legal_only: bool = False, evaluate: bool = True,
+        on_iteration: OnIteration | None = None) -> PGResult:
+    """Adaptive: :func:`~dgcrl_ref.pg.robust.run_domain_randomised` with the LSTM policy
+    (embedding and LSTM widths 200 by default, LLIRL ``normal_mlp.py``:54-55)."""
+    return run_domain_randomised(
+        METHOD, env_name, tasks, iterations, rng,
+        lambda env, g: LSTMPolicy(*dims(env), g, embed_size=embed_size, hidden_size=hidden_size),
+        pretrain_iterations=pretrain_iterations, batch_size=batch_size, env_kwargs=env_kwargs,
+        legal_only=legal_only, evaluate=evaluate, on_iteration=on_iteration)
