@@ -21,6 +21,8 @@ from dgcrl_ref.schedule import BETA_SCHEDULES, NOISE_SCHEDULES
 from dgcrl_ref.episode_log import check_tensorboard, episodes_logged
 from dgcrl_ref.initial_demos import SHIPPED_SETS
 from dgcrl_ref.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
+from dgcrl_ref.methods import per_task
+from dgcrl_ref.pg.config import PG_METHODS, PGConfig, resolve_pg_config
 from dgcrl_ref.presets import PRESETS
 
 PROG = "python -m dgcrl_ref"
@@ -37,14 +39,20 @@ def run_parser() -> ArgumentParser:
                     "'build-demos ENV' (initial demonstrations), "
                     "'rerun RUN_DIR --out DIR' (run again what a run directory records).")
     p.add_argument("env", choices=list(PRESETS), help="environment of the task sequence")
-    p.add_argument("--method", default="dgcrl", choices=METHODS,
+    p.add_argument("--method", default="dgcrl", choices=METHODS + PG_METHODS,
                    help="dgcrl (default); naive: one TD3 through all tasks; reference: TD3 from "
                         "scratch per task (FT baseline); itr/etr: execute the best demonstration "
-                        "of the initial / a DGCRL-grown repository, no learning")
+                        "of the initial / a DGCRL-grown repository, no learning; the paper's "
+                        "policy-gradient baselines (LLIRL code): pg-naive, robust, adaptive, "
+                        "maml, llirl")
     p.add_argument("--seeds", type=seed, nargs="+", default=[6],
                    help="run seeds, non-negative integers, one run each (paper: 6 14 20 202 405); default 6")
     p.add_argument("--tasks", type=positive_int, help=f"number of tasks N (default {DEFAULTS['tasks']})")
     p.add_argument("--episodes", type=positive_int, help="episodes per task E (default: table A.1)")
+    p.add_argument("--iterations", type=positive_int,
+                   help="policy-gradient methods: iterations of 16 rollouts per task, and of "
+                        "pre-/meta-training (default: the LLIRL scripts', 100 navigation, 200 "
+                        "hopper, 500 half-cheetah and ant)")
     p.add_argument("--reset", choices=RESETS,
                    help=f"dgcrl's learner reset at each task (default {DEFAULTS['reset']})")
     p.add_argument("--demos", type=fraction_or_path,
@@ -91,7 +99,30 @@ def run_parser() -> ArgumentParser:
     return p
 
 
+TD3_ONLY = ("episodes", "reset", "demos", "beta_schedule", "curriculum", "noise_schedule", "backend",
+            "device", "dtype", "tensorboard")
+"""Options of the TD3 methods that a policy-gradient method does not take."""
+
+
+def _pg_configs(args) -> list[PGConfig]:
+    given = [name for name in TD3_ONLY if getattr(args, name) is not None]
+    if given:
+        names = ", ".join("--" + {"beta_schedule": "beta", "noise_schedule": "noise"}.get(n, n) for n in given)
+        raise RunError(f"{args.method} is a policy-gradient method: it takes no {names}"
+                       + (" (use --iterations)" if "episodes" in given else ""))
+    if len(set(args.seeds)) != len(args.seeds):
+        raise RunError("--seeds lists a seed twice")
+    iterations = args.iterations or (QUICK["episodes"] if args.quick else None)
+    tasks = args.tasks or (QUICK["tasks"] if args.quick else None)
+    return [resolve_pg_config(args.env, args.method, s, tasks=tasks, iterations=iterations,
+                              hidden=tuple(args.hidden) if args.hidden else None) for s in args.seeds]
+
+
 def _configs(args) -> list[RunConfig]:
+    if args.method in PG_METHODS:
+        return _pg_configs(args)
+    if args.iterations is not None:
+        raise RunError(f"--iterations is for the policy-gradient methods; {args.method} takes --episodes")
     overrides = {
         "tasks": args.tasks, "episodes": args.episodes, "reset": args.reset,
         "beta_schedule": args.beta_schedule, "noise_schedule": args.noise_schedule,
@@ -120,7 +151,8 @@ def default_out(args) -> Path:
 
 def _check_all(configs: list[RunConfig], out: Path, resume: bool) -> None:
     """Every check of every seed's run, before any of them starts."""
-    from dgcrl_ref.runner import check_run_dir, holds_run
+    from dgcrl_ref.methods import check_run_dir
+    from dgcrl_ref.runner import holds_run
 
     for config in configs:
         check_run_dir(config, out / f"seed_{config.seed}", resume)
@@ -131,8 +163,8 @@ def _check_all(configs: list[RunConfig], out: Path, resume: bool) -> None:
 
 
 def main_run(argv: list[str]) -> int:
+    from dgcrl_ref.methods import run
     from dgcrl_ref.progress import Progress
-    from dgcrl_ref.runner import run
 
     args = run_parser().parse_args(argv)
     out = args.out or default_out(args)
@@ -140,7 +172,7 @@ def main_run(argv: list[str]) -> int:
     _check_all(configs, out, args.resume)
     if args.tensorboard is not None:
         check_tensorboard()
-    total = sum(c.tasks * c.episodes for c in configs)
+    total = sum(c.tasks * per_task(c) for c in configs)
     progress = Progress(total, enabled=not args.quiet)
     command = f"{PROG} {shlex.join(argv)}"
     resume_command = command if args.resume else f"{command} --resume"
@@ -164,7 +196,7 @@ def main_run(argv: list[str]) -> int:
     return EXIT_OK
 
 
-def _stopped(config: RunConfig, run_dir: Path, how: str) -> str:
+def _stopped(config: RunConfig | PGConfig, run_dir: Path, how: str) -> str:
     """What a stopped run kept, what it lost and where a resume goes on: checkpoints are written
     once per task, so the episodes of the task under way are lost and that task starts over."""
     done = checkpoint.tasks_done(run_dir / "checkpoint")
@@ -175,9 +207,10 @@ def _stopped(config: RunConfig, run_dir: Path, how: str) -> str:
     lost = episodes_logged(run_dir, done)
     kept = (f"the checkpoint after task {done} is kept in {run_dir / 'checkpoint'}" if done
             else "no task had finished, so it starts over")
-    return (f"{who} stopped in task {done + 1}/{config.tasks} with {lost} of its {config.episodes} "
-            f"episodes done, which are lost (checkpoints are per task); {kept}; a resume restarts "
-            f"at task {done + 1}, episode 1")
+    unit = "iteration" if isinstance(config, PGConfig) else "episode"
+    return (f"{who} stopped in task {done + 1}/{config.tasks} with {lost} of its {per_task(config)} "
+            f"{unit}s done, which are lost (checkpoints are per task); {kept}; a resume restarts "
+            f"at task {done + 1}, {unit} 1")
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -51,7 +51,8 @@ class Progress:
         return (now - self.start) / timed * (self.total - self.done) if timed else 0.0
 
     def episode(self, seed: int, task: int, tasks: int, episode: int, episodes: int,
-                h: int, ret: float) -> None:
+                h: int | None, ret: float, unit: str = "episode") -> None:
+        """One unit of work done (an episode; an iteration of a policy-gradient run, ``h`` None)."""
         self.done += 1
         if not self.tty:
             return
@@ -60,7 +61,8 @@ class Progress:
             return
         self._last_draw = now
         # single spaces, the labels part the fields: a paper-scale line fits 79 columns
-        line = (f"seed {seed} task {task + 1}/{tasks} episode {episode + 1}/{episodes} h {h} "
+        guide = "" if h is None else f"h {h} "
+        line = (f"seed {seed} task {task + 1}/{tasks} {unit} {episode + 1}/{episodes} {guide}"
                 f"return {ret:.3f} {100 * self.done / self.total:.1f}% ETA {clock(self.eta(now))}")
         self._width = line_width()
         self.stream.write("\r" + line[:self._width].ljust(self._width))  # cut: huge seeds, returns

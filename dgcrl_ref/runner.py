@@ -45,21 +45,32 @@ RUN_LOG = "run.log"
 """The log a driver (the sweep) keeps in a run directory; it does not make the folder a run."""
 
 
-def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
-    """Refuse a run directory that cannot take this run: a file, a place that cannot be written,
-    a folder holding another run or anything else, a run without ``resume``."""
+def stored_config_path(run_dir: Path, resume: bool) -> Path | None:
+    """The config.json of the run ``run_dir`` holds, which a resume must match; None for a new
+    or empty folder. RunError for a file, a place that cannot be written, a folder holding
+    anything but a run, or a run without ``resume``."""
     run_dir = Path(run_dir)
     reason = unwritable_reason(run_dir)
     if reason:
         raise RunError(f"{reason}: choose another --out")
     if not run_dir.exists() or not any(p.name != RUN_LOG for p in run_dir.iterdir()):
-        return
+        return None
     config_path = run_dir / "config.json"
     if not resume:
         raise RunError(f"{run_dir} already holds files; pass --resume to continue that run "
                        "or choose another --out")
     if not config_path.is_file():
         raise RunError(f"{run_dir} holds files of something other than a dgcrl_ref run")
+    return config_path
+
+
+def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
+    """Refuse a run directory that cannot take this run (:func:`stored_config_path`), or one
+    whose run has another configuration or a damaged checkpoint."""
+    run_dir = Path(run_dir)
+    config_path = stored_config_path(run_dir, resume)
+    if config_path is None:
+        return
     try:
         stored = RunConfig.from_json(load_json(config_path), run_dir)
     except (TypeError, KeyError, ValueError) as err:

@@ -15,8 +15,10 @@ and LLIRL, as run by the LLIRL code, github.com/HeyuanMingong/llirl), written in
 - the five methods as task loops over a sequence, one module each: :mod:`~dgcrl_ref.pg.naive`
   (``pg-naive``), :mod:`~dgcrl_ref.pg.robust`, :mod:`~dgcrl_ref.pg.adaptive`,
   :mod:`~dgcrl_ref.pg.maml_method`, :mod:`~dgcrl_ref.pg.llirl`, on the shared pieces of
-  :mod:`~dgcrl_ref.pg.protocol` (p_i: the mean return of 16 stochastic rollouts).
+  :mod:`~dgcrl_ref.pg.protocol` (p_i: the mean return of 16 stochastic rollouts) and the
+  resumable loop of :mod:`~dgcrl_ref.pg.task_loop`;
+- a run of one of them from a run directory, with checkpoints and resume
+  (:mod:`~dgcrl_ref.pg.config`, :mod:`~dgcrl_ref.pg.runner`; ``python -m dgcrl_ref ENV --method robust``).
 
-Not built yet: the methods on the command line (config.json, results.npz, checkpoints, resume,
-sweeps, report). Each part is tested against finite differences, hand-worked numbers and torch.
+Each part is tested against finite differences, hand-worked numbers and torch.
 """

@@ -15,11 +15,26 @@ from __future__ import annotations
 import numpy as np
 
 from dgcrl_ref.pg.lstm import EMBED_SIZE, HIDDEN_SIZE, LSTMPolicy
-from dgcrl_ref.pg.protocol import OnIteration, PGResult, dims
-from dgcrl_ref.pg.robust import run_domain_randomised
+from dgcrl_ref.pg.protocol import OnIteration, PGResult, Policy, dims
+from dgcrl_ref.pg.robust import DomainRandomised
 from dgcrl_ref.pg.sampler import BATCH_SIZE
 
 METHOD = "adaptive"
+
+
+class Adaptive(DomainRandomised):
+    """:class:`~dgcrl_ref.pg.robust.DomainRandomised` with the LSTM policy (embedding and LSTM
+    widths 200 by default, LLIRL ``normal_mlp.py``:54-55)."""
+
+    method = METHOD
+
+    def __init__(self, env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
+                 embed_size: int = EMBED_SIZE, hidden_size: int = HIDDEN_SIZE, **settings):
+        self.embed_size, self.hidden_size = embed_size, hidden_size
+        super().__init__(env_name, tasks, iterations, rng, **settings)
+
+    def make_policy(self, rng: np.random.Generator) -> Policy:
+        return LSTMPolicy(*dims(self.env), rng, embed_size=self.embed_size, hidden_size=self.hidden_size)
 
 
 def run(env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
@@ -27,10 +42,8 @@ def run(env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Genera
         pretrain_iterations: int | None = None, batch_size: int = BATCH_SIZE,
         env_kwargs: dict | None = None, legal_only: bool = False, evaluate: bool = True,
         on_iteration: OnIteration | None = None) -> PGResult:
-    """Adaptive: :func:`~dgcrl_ref.pg.robust.run_domain_randomised` with the LSTM policy
-    (embedding and LSTM widths 200 by default, LLIRL ``normal_mlp.py``:54-55)."""
-    return run_domain_randomised(
-        METHOD, env_name, tasks, iterations, rng,
-        lambda env, g: LSTMPolicy(*dims(env), g, embed_size=embed_size, hidden_size=hidden_size),
-        pretrain_iterations=pretrain_iterations, batch_size=batch_size, env_kwargs=env_kwargs,
-        legal_only=legal_only, evaluate=evaluate, on_iteration=on_iteration)
+    """Adaptive, uninterrupted (:class:`Adaptive`)."""
+    return Adaptive(env_name, tasks, iterations, rng, embed_size=embed_size, hidden_size=hidden_size,
+                    pretrain_iterations=pretrain_iterations, batch_size=batch_size,
+                    env_kwargs=env_kwargs, legal_only=legal_only, evaluate=evaluate,
+                    on_iteration=on_iteration).run()

@@ -37,10 +37,9 @@ import numpy as np
 from dgcrl_ref.pg import env_models
 from dgcrl_ref.pg.env_models import ClusteringConfig, Clustering, Episodes
 from dgcrl_ref.pg.gaussian import HIDDEN
-from dgcrl_ref.pg.protocol import (Evaluator, OnIteration, PGResult, Policy, Streams, check_inputs,
-                                   family, learner_for, make_env, new_policy, set_task, train_on_task,
-                                   twin)
+from dgcrl_ref.pg.protocol import OnIteration, PGResult, Policy, family, make_env, new_policy, set_task, twin
 from dgcrl_ref.pg.sampler import BATCH_SIZE
+from dgcrl_ref.pg.task_loop import TaskLoop
 from dgcrl_ref.rollout import horizon, steps_in_batches
 
 METHOD = "llirl"
@@ -108,43 +107,64 @@ def cluster(env_name: str, tasks: np.ndarray, rng: np.random.Generator, *,
                                     config, rng)
 
 
+class LLIRL(TaskLoop):
+    """LLIRL: cluster the tasks (unless ``cluster_ids`` are given), then train one policy per
+    cluster (module docstring). Slot ``cluster<k>`` holds cluster k's policy and learner."""
+
+    method = METHOD
+
+    def __init__(self, env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
+                 hidden: tuple[int, ...] = HIDDEN, model_hidden: tuple[int, ...] = env_models.HIDDEN,
+                 cluster_ids: np.ndarray | None = None, **common):
+        self.hidden, self.model_hidden = tuple(hidden), tuple(model_hidden)
+        self.given_ids = None if cluster_ids is None else np.asarray(cluster_ids, dtype=np.int64)
+        super().__init__(env_name, tasks, iterations, rng, **common)
+        if self.given_ids is not None and self.given_ids.shape != (len(self.tasks),):
+            raise ValueError(f"need one cluster id per task ({len(self.tasks)}), got shape {self.given_ids.shape}")
+
+    def make_policy(self, rng: np.random.Generator) -> Policy:
+        return new_policy(self.env, rng, self.hidden)
+
+    def empty_extras(self) -> dict[str, np.ndarray]:
+        n = len(self.tasks)
+        extras = {"cluster_ids": np.full(n, -1, dtype=np.int64), "copied_from": np.full(n, -1, dtype=np.int64)}
+        if self.given_ids is None:
+            extras["crp_choice"] = np.full(n, -1, dtype=np.int64)
+        return extras
+
+    def prepare(self) -> None:
+        if self.given_ids is not None:
+            self.extras["cluster_ids"][:] = self.given_ids
+            return
+        ids, clustering = cluster(self.env_name, self.tasks, self.streams.clustering,
+                                  batch_size=self.batch_size, model_hidden=self.model_hidden,
+                                  env_kwargs=self.env_kwargs)
+        self.extras["cluster_ids"][:] = ids
+        self.extras["crp_choice"][:] = [0] + [a.chosen for a in clustering.history]
+
+    def start_task(self, i: int) -> str:
+        slot = f"cluster{self.extras['cluster_ids'][i]}"
+        if slot not in self.policies:
+            if not self.policies:  # the first task's policy (policy_training.py:117-118)
+                policy = self.make_policy(self.streams.init)
+            else:  # copy a random existing policy (:143-148)
+                names = list(self.policies)
+                source = names[self.streams.choice.integers(len(names))]
+                policy = twin(self.policies[source])
+                self.extras["copied_from"][i] = int(source.removeprefix("cluster"))
+            self.add_slot(slot, policy)  # a new learner: :119, :151
+        return slot  # an existing cluster's policy and learner go on (:159-161)
+
+    def policy_for(self, i: int) -> Policy:
+        return self.policies[f"cluster{self.extras['cluster_ids'][i]}"]
+
+
 def run(env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
         hidden: tuple[int, ...] = HIDDEN, model_hidden: tuple[int, ...] = env_models.HIDDEN,
         cluster_ids: np.ndarray | None = None, batch_size: int = BATCH_SIZE,
         env_kwargs: dict | None = None, evaluate: bool = True,
         on_iteration: OnIteration | None = None) -> PGResult:
-    """LLIRL: cluster the tasks (unless ``cluster_ids`` are given, e.g. restored from a
-    checkpoint), then train one policy per cluster (module docstring)."""
-    tasks = check_inputs(tasks, iterations)
-    streams = Streams.from_rng(rng)
-    extras = {}
-    if cluster_ids is None:
-        cluster_ids, clustering = cluster(env_name, tasks, streams.clustering, batch_size=batch_size,
-                                          model_hidden=model_hidden, env_kwargs=env_kwargs)
-        extras["crp_choice"] = np.array([0] + [a.chosen for a in clustering.history], dtype=np.int64)
-    ids = np.asarray(cluster_ids, dtype=np.int64)
-    if ids.shape != (len(tasks),):
-        raise ValueError(f"need one cluster id per task ({len(tasks)}), got shape {ids.shape}")
-
-    env = make_env(env_name, env_kwargs)
-    evaluator = Evaluator(env_name, tasks, streams, evaluate, env_kwargs)
-    policies: dict[int, Policy] = {}  # cluster id -> its policy, in order of creation
-    learners = {}
-    copied_from = np.full(len(tasks), -1, dtype=np.int64)
-    curves, p_end = np.empty((len(tasks), iterations)), np.empty(len(tasks))
-    for i, task in enumerate(tasks):
-        k = int(ids[i])
-        if k not in policies:
-            if not policies:  # the first task's policy (policy_training.py:117-118)
-                policy = new_policy(env, streams.init, hidden)
-            else:  # copy a random existing policy (:143-148)
-                source = list(policies)[streams.choice.integers(len(policies))]
-                policy, copied_from[i] = twin(policies[source]), source
-            policies[k], learners[k] = policy, learner_for(family(env_name), policy)  # :119, :151
-        set_task(env, task)  # :114, :138
-        curves[i] = train_on_task(policies[k], learners[k], env, iterations, streams.train, i,
-                                  on_iteration, batch_size)  # :123, :152, :161
-        p_end[i] = evaluator(i, policies[k])
-    p_final = evaluator.final(lambda i: policies[int(ids[i])])
-    extras.update(cluster_ids=ids, copied_from=copied_from)
-    return PGResult(METHOD, curves, p_end, p_final, extras)
+    """LLIRL, uninterrupted (:class:`LLIRL`)."""
+    return LLIRL(env_name, tasks, iterations, rng, hidden=hidden, model_hidden=model_hidden,
+                 cluster_ids=cluster_ids, batch_size=batch_size, env_kwargs=env_kwargs,
+                 evaluate=evaluate, on_iteration=on_iteration).run()

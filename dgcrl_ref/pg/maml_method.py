@@ -24,12 +24,59 @@ import numpy as np
 from dgcrl_ref.pg import maml
 from dgcrl_ref.pg.baseline import LinearFeatureBaseline
 from dgcrl_ref.pg.gaussian import HIDDEN
-from dgcrl_ref.pg.protocol import (PRETRAIN, Evaluator, OnIteration, PGResult, Streams, check_inputs,
-                                   dims, family, learner_for, make_env, new_policy, randomisation_env,
-                                   sample_randomised_tasks, set_task, train_on_task, twin)
+from dgcrl_ref.pg.protocol import (PRETRAIN, OnIteration, PGResult, Policy, dims, new_policy,
+                                   randomisation_env, sample_randomised_tasks, twin)
 from dgcrl_ref.pg.sampler import BATCH_SIZE
+from dgcrl_ref.pg.task_loop import TaskLoop
 
 METHOD = "maml"
+
+
+class MAML(TaskLoop):
+    """MAML: meta-train (``meta_iterations``, default ``iterations``: LLIRL's one ``num_iter``),
+    then per task reload the meta-policy and fine-tune. ``on_iteration`` gets each meta-iteration
+    as task :data:`~dgcrl_ref.pg.protocol.PRETRAIN` with its pre-adaptation mean return."""
+
+    method = METHOD
+
+    def __init__(self, env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
+                 hidden: tuple[int, ...] = HIDDEN, meta_iterations: int | None = None,
+                 meta_batch: int = maml.META_BATCH, adapted_rollouts: bool = maml.ADAPTED_ROLLOUTS,
+                 legal_only: bool = False, **common):
+        self.hidden = tuple(hidden)
+        self.meta_iterations = iterations if meta_iterations is None else meta_iterations
+        self.meta_batch, self.adapted_rollouts, self.legal_only = meta_batch, adapted_rollouts, legal_only
+        super().__init__(env_name, tasks, iterations, rng, **common)
+
+    def make_policy(self, rng: np.random.Generator) -> Policy:
+        return new_policy(self.env, rng, self.hidden)  # baselines.py:184-185
+
+    def empty_extras(self) -> dict[str, np.ndarray]:
+        return {"meta_returns": np.full((2, self.meta_iterations), np.nan)}
+
+    def prepare(self) -> None:
+        meta_policy = self.add_slot("meta", self.make_policy(self.streams.init), learner=False)
+        navigation = self.family == "navigation"
+        lr = maml.FAST_LR if navigation else maml.FAST_LR_MUJOCO  # fast_lr = lr = args.lr (:189-190)
+        report = None if self.on_iteration is None else (
+            lambda k, record: self.on_iteration(PRETRAIN, k, float(record.pre_return)))
+        meta = maml.meta_train(
+            meta_policy, randomisation_env(self.env_name, self.env_kwargs),
+            lambda g, k: sample_randomised_tasks(self.env_name, k, g, self.legal_only),  # :194 sample_task
+            self.streams.pretrain, self.meta_iterations,
+            fast_lr=lr, opt=maml.OPT if navigation else maml.OPT_MUJOCO, lr=lr,
+            baseline=None if navigation else LinearFeatureBaseline(dims(self.env)[0]),
+            meta_batch=self.meta_batch, batch_size=self.batch_size,
+            adapted_rollouts=self.adapted_rollouts, callback=report)
+        self.extras["meta_returns"] = meta.returns
+        self.add_slot("tuned", twin(meta_policy))  # :206, :208: its learner made once, state carried over
+
+    def start_task(self, i: int) -> str:
+        self.policies["tuned"].copy_from(self.policies["meta"])  # :214
+        return "tuned"
+
+    def policy_for(self, i: int) -> Policy:
+        return self.policies["tuned"]  # p_i(T): the policy fine-tuned on the last task
 
 
 def run(env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
@@ -38,36 +85,8 @@ def run(env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Genera
         adapted_rollouts: bool = maml.ADAPTED_ROLLOUTS, env_kwargs: dict | None = None,
         legal_only: bool = False, evaluate: bool = True,
         on_iteration: OnIteration | None = None) -> PGResult:
-    """MAML: meta-train (``meta_iterations``, default ``iterations``: LLIRL's one ``num_iter``),
-    then per task reload the meta-policy and fine-tune. ``on_iteration`` gets each meta-iteration
-    as task :data:`~dgcrl_ref.pg.protocol.PRETRAIN` with its pre-adaptation mean return."""
-    tasks = check_inputs(tasks, iterations)
-    streams = Streams.from_rng(rng)
-    env = make_env(env_name, env_kwargs)
-    evaluator = Evaluator(env_name, tasks, streams, evaluate, env_kwargs)
-    navigation = family(env_name) == "navigation"
-
-    meta_policy = new_policy(env, streams.init, hidden)  # baselines.py:184-185
-    lr = maml.FAST_LR if navigation else maml.FAST_LR_MUJOCO  # fast_lr = lr = args.lr (:189-190)
-    report = None if on_iteration is None else (
-        lambda k, record: on_iteration(PRETRAIN, k, float(record.pre_return)))
-    meta = maml.meta_train(
-        meta_policy, randomisation_env(env_name, env_kwargs),
-        lambda g, k: sample_randomised_tasks(env_name, k, g, legal_only),  # :194 sample_task
-        streams.pretrain, iterations if meta_iterations is None else meta_iterations,
-        fast_lr=lr, opt=maml.OPT if navigation else maml.OPT_MUJOCO, lr=lr,
-        baseline=None if navigation else LinearFeatureBaseline(dims(env)[0]),
-        meta_batch=meta_batch, batch_size=batch_size, adapted_rollouts=adapted_rollouts,
-        callback=report)
-
-    policy = twin(meta_policy)  # :206
-    learner = learner_for(family(env_name), policy)  # :208, once, state carried over
-    curves, p_end = np.empty((len(tasks), iterations)), np.empty(len(tasks))
-    for i, task in enumerate(tasks):  # :211
-        policy.copy_from(meta_policy)  # :214
-        set_task(env, task)  # :215
-        curves[i] = train_on_task(policy, learner, env, iterations, streams.train, i,
-                                  on_iteration, batch_size)  # :217-220
-        p_end[i] = evaluator(i, policy)
-    p_final = evaluator.final(lambda i: policy)  # the policy fine-tuned on the last task
-    return PGResult(METHOD, curves, p_end, p_final, {"meta_returns": meta.returns})
+    """MAML, uninterrupted (:class:`MAML`)."""
+    return MAML(env_name, tasks, iterations, rng, hidden=hidden, meta_iterations=meta_iterations,
+                meta_batch=meta_batch, adapted_rollouts=adapted_rollouts, legal_only=legal_only,
+                batch_size=batch_size, env_kwargs=env_kwargs, evaluate=evaluate,
+                on_iteration=on_iteration).run()

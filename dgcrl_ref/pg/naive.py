@@ -13,35 +13,41 @@ from __future__ import annotations
 import numpy as np
 
 from dgcrl_ref.pg.gaussian import HIDDEN
-from dgcrl_ref.pg.protocol import (Evaluator, OnIteration, PGResult, Streams, check_inputs, family,
-                                   learner_for, make_env, new_policy, set_task, train_on_task)
+from dgcrl_ref.pg.protocol import OnIteration, PGResult, Policy, new_policy
 from dgcrl_ref.pg.sampler import BATCH_SIZE
+from dgcrl_ref.pg.task_loop import TaskLoop
 
 METHOD = "pg-naive"
 
 
-def run_pg_naive(env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
-                 hidden: tuple[int, ...] = HIDDEN, batch_size: int = BATCH_SIZE,
-                 env_kwargs: dict | None = None, evaluate: bool = True,
-                 on_iteration: OnIteration | None = None) -> PGResult:
-    """Naive (CA) on ``tasks`` (N, task_dim), ``iterations`` per task (LLIRL: ``num_iter``)."""
-    tasks = check_inputs(tasks, iterations)
-    streams = Streams.from_rng(rng)
-    env = make_env(env_name, env_kwargs)
-    evaluator = Evaluator(env_name, tasks, streams, evaluate, env_kwargs)
+class PGNaive(TaskLoop):
+    """Naive (CA) on a task sequence, ``iterations`` per task (LLIRL: ``num_iter``)."""
 
-    policy = new_policy(env, streams.init, hidden)  # baselines.py:229-230
-    learner = learner_for(family(env_name), policy)  # :231, once for the whole sequence
+    method = METHOD
 
-    curves, p_end = np.empty((len(tasks), iterations)), np.empty(len(tasks))
-    for i, task in enumerate(tasks):  # :235
-        set_task(env, task)  # :237
-        curves[i] = train_on_task(policy, learner, env, iterations, streams.train, i,
-                                  on_iteration, batch_size)  # :239-242
-        p_end[i] = evaluator(i, policy)
-    p_final = evaluator.final(lambda i: policy)
-    return PGResult(METHOD, curves, p_end, p_final)
+    def __init__(self, env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
+                 hidden: tuple[int, ...] = HIDDEN, **common):
+        self.hidden = tuple(hidden)
+        super().__init__(env_name, tasks, iterations, rng, **common)
+
+    def make_policy(self, rng: np.random.Generator) -> Policy:
+        return new_policy(self.env, rng, self.hidden)  # baselines.py:229-230
+
+    def prepare(self) -> None:
+        self.add_slot("policy", self.make_policy(self.streams.init))  # its learner: :231, once
+
+    def start_task(self, i: int) -> str:
+        return "policy"  # :235-242: the one policy goes on, nothing reset
+
+    def policy_for(self, i: int) -> Policy:
+        return self.policies["policy"]  # p_i(T): the one policy after the last task
 
 
-run = run_pg_naive
-"""The name every method module has (``robust.run``, ``maml_method.run``, ...)."""
+def run(env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
+        hidden: tuple[int, ...] = HIDDEN, batch_size: int = BATCH_SIZE,
+        env_kwargs: dict | None = None, evaluate: bool = True,
+        on_iteration: OnIteration | None = None) -> PGResult:
+    """Naive (CA), uninterrupted (:class:`PGNaive`)."""
+    return PGNaive(env_name, tasks, iterations, rng, hidden=hidden, batch_size=batch_size,
+                   env_kwargs=env_kwargs, evaluate=evaluate, on_iteration=on_iteration).run()
+

@@ -14,22 +14,19 @@ right after its last update; p_i(T) evaluates the policy fine-tuned on the last 
 
 Draws: ``streams.init`` the pre-training policy's weights; ``streams.pretrain`` each
 pre-training iteration's 16 tasks, then its 16 episodes' noise in task order; ``streams.train``
-the fine-tuning rollouts. :func:`run_domain_randomised` is the same procedure for any policy
+the fine-tuning rollouts. :class:`DomainRandomised` is the same procedure for any policy
 architecture (Adaptive runs it with the LSTM policy).
 """
 from __future__ import annotations
 
-from typing import Callable
-
-import gymnasium as gym
 import numpy as np
 
 from dgcrl_ref.pg.gaussian import HIDDEN
-from dgcrl_ref.pg.protocol import (PRETRAIN, Evaluator, OnIteration, PGResult, Policy, Streams,
-                                   check_inputs, family, learner_for, make_env, new_policy,
-                                   randomisation_env, randomised_batch, sample_randomised_tasks,
-                                   set_task, train_on_task, twin)
+from dgcrl_ref.pg.protocol import (PRETRAIN, OnIteration, PGResult, Policy, family, learner_for,
+                                   new_policy, randomisation_env, randomised_batch,
+                                   sample_randomised_tasks, twin)
 from dgcrl_ref.pg.sampler import BATCH_SIZE
+from dgcrl_ref.pg.task_loop import TaskLoop
 
 METHOD = "robust"
 
@@ -51,44 +48,58 @@ def pretrain_randomised(policy: Policy, env_name: str, iterations: int, rng: np.
     return curve
 
 
-def run_domain_randomised(method: str, env_name: str, tasks: np.ndarray, iterations: int,
-                          rng: np.random.Generator,
-                          make_policy: Callable[[gym.Env, np.random.Generator], Policy], *,
-                          pretrain_iterations: int | None = None, batch_size: int = BATCH_SIZE,
-                          env_kwargs: dict | None = None, legal_only: bool = False,
-                          evaluate: bool = True, on_iteration: OnIteration | None = None) -> PGResult:
+class DomainRandomised(TaskLoop):
     """Pre-train with domain randomisation, then per task reload and fine-tune (module docstring);
-    ``make_policy(env, rng)`` builds the pre-training policy. ``pretrain_iterations`` defaults
-    to ``iterations`` (LLIRL uses ``num_iter`` for both)."""
-    tasks = check_inputs(tasks, iterations)
-    streams = Streams.from_rng(rng)
-    env = make_env(env_name, env_kwargs)
-    evaluator = Evaluator(env_name, tasks, streams, evaluate, env_kwargs)
+    a subclass gives the policy (:meth:`make_policy`). ``pretrain_iterations`` defaults to
+    ``iterations`` (LLIRL uses ``num_iter`` for both); ``legal_only`` draws the pre-training tasks
+    from our envs' distribution instead of LLIRL's."""
 
-    pretrained = make_policy(env, streams.init)  # baselines.py:111 (Adaptive :149)
-    pretrain_curve = pretrain_randomised(
-        pretrained, env_name, iterations if pretrain_iterations is None else pretrain_iterations,
-        streams.pretrain, batch_size, env_kwargs, legal_only, on_iteration)
+    def __init__(self, env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
+                 pretrain_iterations: int | None = None, legal_only: bool = False, **common):
+        self.pretrain_iterations = iterations if pretrain_iterations is None else pretrain_iterations
+        self.legal_only = legal_only
+        super().__init__(env_name, tasks, iterations, rng, **common)
 
-    policy = twin(pretrained)  # :126 (Adaptive :163)
-    learner = learner_for(family(env_name), policy)  # :128 (Adaptive :164): once, state carried over
-    curves, p_end = np.empty((len(tasks), iterations)), np.empty(len(tasks))
-    for i, task in enumerate(tasks):  # :131
-        policy.copy_from(pretrained)  # :133 (Adaptive :169), in place: the learner stays bound
-        set_task(env, task)  # :134
-        curves[i] = train_on_task(policy, learner, env, iterations, streams.train, i,
-                                  on_iteration, batch_size)  # :136-139
-        p_end[i] = evaluator(i, policy)
-    p_final = evaluator.final(lambda i: policy)  # the policy fine-tuned on the last task
-    return PGResult(method, curves, p_end, p_final, {"pretrain_curve": pretrain_curve})
+    def empty_extras(self) -> dict[str, np.ndarray]:
+        return {"pretrain_curve": np.full(self.pretrain_iterations, np.nan)}
+
+    def prepare(self) -> None:
+        pretrained = self.add_slot("pretrained", self.make_policy(self.streams.init),
+                                   learner=False)  # baselines.py:111 (Adaptive :149)
+        self.extras["pretrain_curve"] = pretrain_randomised(
+            pretrained, self.env_name, self.pretrain_iterations, self.streams.pretrain,
+            self.batch_size, self.env_kwargs, self.legal_only, self.on_iteration)
+        # :126, :128 (Adaptive :163-164): the fine-tuned copy and its learner, made once
+        self.add_slot("tuned", twin(pretrained))
+
+    def start_task(self, i: int) -> str:
+        self.policies["tuned"].copy_from(self.policies["pretrained"])  # :133 (Adaptive :169), in place
+        return "tuned"
+
+    def policy_for(self, i: int) -> Policy:
+        return self.policies["tuned"]  # p_i(T): the policy fine-tuned on the last task
+
+
+class Robust(DomainRandomised):
+    """Robust Policy with the Gaussian MLP policy (``hidden``, 2 x 200 by default)."""
+
+    method = METHOD
+
+    def __init__(self, env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
+                 hidden: tuple[int, ...] = HIDDEN, **settings):
+        self.hidden = tuple(hidden)
+        super().__init__(env_name, tasks, iterations, rng, **settings)
+
+    def make_policy(self, rng: np.random.Generator) -> Policy:
+        return new_policy(self.env, rng, self.hidden)
 
 
 def run(env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
         hidden: tuple[int, ...] = HIDDEN, pretrain_iterations: int | None = None,
         batch_size: int = BATCH_SIZE, env_kwargs: dict | None = None, legal_only: bool = False,
         evaluate: bool = True, on_iteration: OnIteration | None = None) -> PGResult:
-    """Robust Policy with the Gaussian MLP policy (``hidden``, 2 x 200 by default)."""
-    return run_domain_randomised(
-        METHOD, env_name, tasks, iterations, rng, lambda env, g: new_policy(env, g, hidden),
-        pretrain_iterations=pretrain_iterations, batch_size=batch_size, env_kwargs=env_kwargs,
-        legal_only=legal_only, evaluate=evaluate, on_iteration=on_iteration)
+    """Robust Policy, uninterrupted (:class:`Robust`)."""
+    return Robust(env_name, tasks, iterations, rng, hidden=hidden,
+                  pretrain_iterations=pretrain_iterations, batch_size=batch_size,
+                  env_kwargs=env_kwargs, legal_only=legal_only, evaluate=evaluate,
+                  on_iteration=on_iteration).run()

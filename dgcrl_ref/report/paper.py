@@ -21,6 +21,9 @@ from dgcrl_ref.io import load_json
 from dgcrl_ref.report.files import ReportError, read
 
 EXPERIMENTS = ("main", "replay", "sensitivity", "ablation-reset")
+PAPER_NAMES = {"pg-naive": "naive", "robust": "robust-policy"}
+"""Our policy-gradient methods whose names differ from the file's: the paper's Naive and Robust
+Policy (our ``naive`` is a TD3 agent; its row shows the paper's Naive with a caveat)."""
 _METRICS = ("ap", "ft", "forgetting")
 
 
@@ -52,6 +55,7 @@ class Published:
     def of(self, env: str, label: str, prefer: str | None = None) -> dict[str, Value]:
         """metric -> Value of the row ``label`` of ``env`` (empty: no counterpart)."""
         found: dict[str, Value] = {}
+        label = PAPER_NAMES.get(label, label)
         for experiment in ([prefer] if prefer else []) + list(EXPERIMENTS):
             for metric, value in self.values.get((experiment, env, label), {}).items():
                 found.setdefault(metric, value)

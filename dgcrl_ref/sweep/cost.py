@@ -7,6 +7,11 @@ MuJoCo dgcrl from the TD3 update benchmark's paper-scale estimate (hopper 45.2 m
 half-cheetah 108.2 min, ant 146.7 min, results/README.md), taken for naive and reference too
 (the same updates per step; episodes that end early make all of them cheaper). A point with
 other tasks or episodes scales linearly.
+
+The policy-gradient baselines (navigation, 50 tasks x 100 iterations of 16 rollouts, one thread):
+estimated from the first tasks of short runs on this project's 2-vCPU AMD EPYC, 2026-12-20
+(pg-naive, robust and llirl about 5 min, maml 20 min, adaptive 110 min: its LSTM); they scale
+with the iterations. MuJoCo's have no measurement yet: the TD3 figure stands in.
 """
 from __future__ import annotations
 
@@ -18,6 +23,9 @@ FULL_RUN_MINUTES = {
     "half-cheetah": {"dgcrl": 108.2},
     "ant": {"dgcrl": 146.7},
 }
+PG_NAVIGATION_MINUTES = {"pg-naive": 5.0, "robust": 5.0, "llirl": 5.0, "maml": 20.0, "adaptive": 110.0}
+PG_ITERATIONS = 100
+"""Iterations per task of those figures (LLIRL's navigation ``num_iter``)."""
 REPLAY_MINUTES = 2 / 60
 """itr / etr: guide selection only (2 s for 50 navigation tasks)."""
 FULL_TASKS = 50
@@ -28,6 +36,10 @@ def point_minutes(env: str, method: str, settings: dict) -> float:
     family = "navigation" if env.startswith("navigation") else env
     if method in ("itr", "etr"):
         return REPLAY_MINUTES
+    if method in PG_NAVIGATION_MINUTES:
+        minutes = PG_NAVIGATION_MINUTES[method] if family == "navigation" else FULL_RUN_MINUTES[family]["dgcrl"]
+        return (minutes * settings.get("tasks", FULL_TASKS) / FULL_TASKS
+                * settings.get("iterations", PG_ITERATIONS) / PG_ITERATIONS)
     table = FULL_RUN_MINUTES[family]
     minutes = table.get(method, table["dgcrl"])
     scale = (settings.get("tasks", FULL_TASKS) / FULL_TASKS

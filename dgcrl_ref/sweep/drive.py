@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from dgcrl_ref.config import LEARNING_METHODS
+from dgcrl_ref.pg.config import PG_METHODS
 from dgcrl_ref.runner import RUN_LOG
 from dgcrl_ref.sweep.index import SweepIndex
 from dgcrl_ref.sweep.points import Point
@@ -36,7 +37,7 @@ def _ready(index: SweepIndex) -> list:
     each) before the learning ones, so a table's cheap rows fill in while the long runs go on."""
     ready = [p for p in index.points if index.status[p.id] == "pending"
              and all(index.status.get(n) == "done" for n in p.needs)]
-    return sorted(ready, key=lambda p: p.method in LEARNING_METHODS)
+    return sorted(ready, key=lambda p: p.method in LEARNING_METHODS or p.method in PG_METHODS)
 
 
 def note_in_run_log(run_dir: Path, text: str) -> None:

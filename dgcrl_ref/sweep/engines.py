@@ -66,19 +66,19 @@ def _open_run_log(run_dir: Path):
 
 
 def _run(sweep_dir: Path, point: dict, log) -> None:
-    from dgcrl_ref.config import resolve_config
+    from dgcrl_ref.methods import per_task, resolve, run
     from dgcrl_ref.progress import Progress
-    from dgcrl_ref.runner import holds_run, run
+    from dgcrl_ref.runner import holds_run
     from dgcrl_ref.sweep.points import Point
 
     spec = Point.from_json(point)
     run_dir = sweep_dir / spec.id
-    config = resolve_config(spec.env, spec.method, spec.seed, **spec.settings(sweep_dir))
-    if config.backend == "torch":
+    config = resolve(spec.env, spec.method, spec.seed, **spec.settings(sweep_dir))
+    if getattr(config, "backend", None) == "torch":
         import torch
 
         torch.set_num_threads(1)
-    progress = Progress(config.tasks * config.episodes, stream=log)
+    progress = Progress(config.tasks * per_task(config), stream=log)
     run(config, run_dir, resume=holds_run(run_dir), progress=progress,
         command=f"python -m dgcrl_ref sweep (point {spec.id})")
 

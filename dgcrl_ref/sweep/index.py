@@ -17,10 +17,11 @@ import os
 from pathlib import Path
 
 from dgcrl_ref.checkpoint import CheckpointError
-from dgcrl_ref.config import RunError, resolve_config
+from dgcrl_ref.config import RunError
+from dgcrl_ref.methods import check_run_dir, resolve
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.io import load_json, save_json
-from dgcrl_ref.runner import check_run_dir, holds_run, is_complete
+from dgcrl_ref.runner import holds_run, is_complete
 from dgcrl_ref.sweep.points import Point
 
 FORMAT = "dgcrl_ref.sweep/1"
@@ -133,7 +134,7 @@ def checkpoint_damage(index: SweepIndex, point: Point) -> str | None:
     if not holds_run(run_dir) or is_complete(run_dir):
         return None
     try:
-        config = resolve_config(point.env, point.method, point.seed, **point.settings(index.dir))
+        config = resolve(point.env, point.method, point.seed, **point.settings(index.dir))
         check_run_dir(config, run_dir, resume=True)
     except CheckpointError as err:
         return str(err)

@@ -13,7 +13,9 @@ import itertools
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from dgcrl_ref.config import METHODS, RunError, options_for, resolve_config
+from dgcrl_ref.config import METHODS, RunError, options_for
+from dgcrl_ref.methods import pg_settings, resolve
+from dgcrl_ref.pg.config import PG_METHODS
 from dgcrl_ref.initial_demos import SHIPPED_SETS
 from dgcrl_ref.presets import PRESETS
 
@@ -91,7 +93,7 @@ class Point:
         return f"{self.env}/{self.label}/seed_{self.seed}"
 
     def settings(self, sweep_dir: Path) -> dict:
-        """The keyword settings of :func:`dgcrl_ref.config.resolve_config` for this point.
+        """The keyword settings of :func:`dgcrl_ref.methods.resolve` for this point.
 
         A ``demos`` value is a fraction or a set (a shipped set's name or a directory); the
         variant's replaces the common one of the same kind, and a fraction applies to the set:
@@ -99,6 +101,9 @@ class Point:
         """
         common, variant = dict(self.common), dict(self.variant)
         settings = {**common, **variant}
+        if self.method in PG_METHODS:  # no demonstrations, no curriculum, no TD3 settings
+            return pg_settings(settings)
+        settings.pop("iterations", None)
         given = [v for v in (common.get("demos"), variant.get("demos")) if v is not None]
         settings.pop("demos", None)
         fractions = [v for v in given if isinstance(v, float)]
@@ -125,6 +130,8 @@ class Point:
 
 def _method_variants(method: str, variants: dict[str, tuple]) -> list[tuple[tuple[str, object], ...]]:
     """The variant combinations that apply to ``method`` (settings it ignores are dropped)."""
+    if method in PG_METHODS:  # every variant setting is the TD3 methods'
+        return [()]
     keys = [k for k in variants if options_for(method, **{_setting(k, variants[k][0]): 1})]
     combos = itertools.product(*(variants[k] for k in keys))
     return sorted({tuple(zip(keys, combo)) for combo in combos}, key=str) if keys else [()]
@@ -155,7 +162,7 @@ def expand(grid: Grid) -> list[Point]:
     if grid.with_reference:
         # dict, not set: the order of first appearance, the same in every process
         for env, seed in dict.fromkeys((p.env, p.seed) for p in points.values()
-                                       if p.method in ("dgcrl", "naive")):
+                                       if p.method in ("dgcrl", "naive", *PG_METHODS)):
             add(Point(env, "reference", seed, (), common))
     return list(points.values())
 
@@ -170,6 +177,6 @@ def check(points: list[Point], sweep_dir: Path) -> None:
         if point.method == "etr":
             continue
         try:
-            resolve_config(point.env, point.method, point.seed, **point.settings(sweep_dir))
+            resolve(point.env, point.method, point.seed, **point.settings(sweep_dir))
         except RunError as err:
             raise RunError(f"point {point.id}: {err}") from err

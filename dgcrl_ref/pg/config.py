@@ -1,0 +1,100 @@
+"""The configuration of one run of a policy-gradient baseline (``--method pg-naive``, ``robust``,
+``adaptive``, ``maml``, ``llirl``): the LLIRL code's settings (:mod:`dgcrl_ref.pg.protocol`) and
+the checks made before any work starts."""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from dgcrl_ref.config import RunError
+from dgcrl_ref.pg import adaptive, llirl, maml_method, naive, robust
+from dgcrl_ref.pg.gaussian import HIDDEN
+from dgcrl_ref.pg.lstm import EMBED_SIZE, HIDDEN_SIZE
+from dgcrl_ref.pg.protocol import ITERATIONS, OnIteration
+from dgcrl_ref.pg.sampler import BATCH_SIZE
+from dgcrl_ref.pg.task_loop import TaskLoop
+from dgcrl_ref.presets import EVALUATION_TASK_SEED, PRESETS, get_preset
+
+LOOPS = {naive.METHOD: naive.PGNaive, robust.METHOD: robust.Robust, adaptive.METHOD: adaptive.Adaptive,
+         maml_method.METHOD: maml_method.MAML, llirl.METHOD: llirl.LLIRL}
+"""Each method's :class:`~dgcrl_ref.pg.task_loop.TaskLoop`."""
+PG_METHODS = tuple(LOOPS)
+FORMAT = "dgcrl_ref.pg/1"
+"""``config_format`` of a policy-gradient run's config.json (the TD3 runs' is an integer)."""
+DEFAULT_TASKS = 50
+"""N, the paper's section 5 (as for every method)."""
+
+
+@dataclass(frozen=True)
+class PGConfig:
+    """The resolved configuration of one policy-gradient run, saved as config.json."""
+
+    env: str
+    """CLI environment name, a key of :data:`dgcrl_ref.presets.PRESETS`."""
+    method: str
+    """One of :data:`PG_METHODS`."""
+    seed: int
+    """Seeds every random draw of the run (the six streams of :class:`~dgcrl_ref.pg.protocol.Streams`)."""
+    tasks: int
+    """N, tasks in the sequence (50 in the paper)."""
+    iterations: int
+    """Iterations per task, and of pre-/meta-training (LLIRL's ``num_iter``: 100 navigation, 200
+    hopper, 500 half-cheetah and ant; :data:`~dgcrl_ref.pg.protocol.ITERATIONS`)."""
+    task_seed: int
+    """Seed of the task sequence (the same for every method and run seed)."""
+    batch_size: int
+    """Rollouts per iteration (16, LLIRL's ``--batch_size``)."""
+    hidden: tuple[int, ...]
+    """Policy widths: the Gaussian MLP's hidden layers (2 x 200, ``baselines.py``:51-54); for
+    ``adaptive`` (embedding width, LSTM width), 200 and 200 (``normal_mlp.py``:54-55)."""
+
+    def to_json(self) -> dict:
+        return {**dataclasses.asdict(self), "config_format": FORMAT}
+
+    @classmethod
+    def from_json(cls, data: dict) -> "PGConfig":
+        if data.get("config_format") != FORMAT:
+            raise ValueError(f"config_format {data.get('config_format')!r} is not {FORMAT!r}")
+        fields = {f.name for f in dataclasses.fields(cls)}
+        config = {key: value for key, value in data.items() if key in fields}
+        return cls(**{**config, "hidden": tuple(config["hidden"])})
+
+    def make_loop(self, on_iteration: OnIteration | None = None) -> TaskLoop:
+        """The method's loop on the run's task sequence, seeded from :attr:`seed`."""
+        tasks = get_preset(self.env).sample_tasks(self.tasks, self.task_seed)
+        widths = ({"embed_size": self.hidden[0], "hidden_size": self.hidden[1]}
+                  if self.method == adaptive.METHOD else {"hidden": self.hidden})
+        return LOOPS[self.method](self.env, tasks, self.iterations, np.random.default_rng(self.seed),
+                                  batch_size=self.batch_size, on_iteration=on_iteration, **widths)
+
+
+def is_pg_config(data: dict) -> bool:
+    """Whether a config.json's contents are a policy-gradient run's."""
+    return data.get("config_format") == FORMAT
+
+
+def resolve_pg_config(env: str, method: str, seed: int = 6, tasks: int | None = None,
+                      iterations: int | None = None, hidden: tuple[int, ...] | None = None) -> PGConfig:
+    """The paper's protocol for ``method`` on ``env``, with the given settings, or RunError."""
+    if env not in PRESETS:
+        raise RunError(f"unknown environment {env!r}; choose one of {', '.join(PRESETS)}")
+    if method not in LOOPS:
+        raise RunError(f"unknown policy-gradient method {method!r}; choose one of {', '.join(PG_METHODS)}")
+    default_hidden = (EMBED_SIZE, HIDDEN_SIZE) if method == adaptive.METHOD else HIDDEN
+    config = PGConfig(env=env, method=method, seed=int(seed),
+                      tasks=DEFAULT_TASKS if tasks is None else int(tasks),
+                      iterations=ITERATIONS[env] if iterations is None else int(iterations),
+                      task_seed=EVALUATION_TASK_SEED, batch_size=BATCH_SIZE,
+                      hidden=tuple(default_hidden if hidden is None else hidden))
+    for name in ("tasks", "iterations", "batch_size"):
+        if getattr(config, name) < 1:
+            raise RunError(f"{name} must be a positive integer, got {getattr(config, name)}")
+    if config.seed < 0:
+        raise RunError(f"seed must be a non-negative integer, got {config.seed}")
+    if not config.hidden or min(config.hidden) < 1:
+        raise RunError(f"--hidden takes positive widths, got {config.hidden}")
+    if method == adaptive.METHOD and len(config.hidden) != 2:
+        raise RunError(f"adaptive takes --hidden EMBED LSTM (two widths), got {config.hidden}")
+    return config

@@ -1,0 +1,154 @@
+"""Runs of the policy-gradient baselines from a run directory (dgcrl_ref/pg/runner.py,
+dgcrl_ref/pg/config.py, dgcrl_ref/pg/task_loop.py): the files, resume equal to an
+uninterrupted run for every method, and refusals (damaged checkpoint, other configuration)."""
+import dataclasses
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from dgcrl_ref import checkpoint
+from dgcrl_ref.config import RunError
+from dgcrl_ref.io import load_npz
+from dgcrl_ref.pg import runner
+from dgcrl_ref.pg.config import PG_METHODS, PGConfig, resolve_pg_config
+from dgcrl_ref.pg.task_loop import TaskLoop
+
+
+def tiny(method, seed=3, **changes):
+    """3 tasks of navigation-v1, 2 iterations of 4 rollouts, small networks."""
+    config = resolve_pg_config("navigation-v1", method, seed, tasks=3, iterations=2,
+                               hidden=(6, 6) if method == "adaptive" else (8, 8))
+    return dataclasses.replace(config, batch_size=4, **changes)
+
+
+def stop_before_task(monkeypatch, k):
+    """Make the run raise KeyboardInterrupt as task k (0-based) would start, once."""
+    real = TaskLoop.learn
+
+    def learn(self, i):
+        if i == k:
+            monkeypatch.setattr(TaskLoop, "learn", real)
+            raise KeyboardInterrupt
+        real(self, i)
+
+    monkeypatch.setattr(TaskLoop, "learn", learn)
+
+
+def same_files(a, b):
+    ra, rb = load_npz(a / "results.npz"), load_npz(b / "results.npz")
+    assert sorted(ra) == sorted(rb)
+    for name in ra:
+        assert ra[name].dtype == rb[name].dtype and ra[name].tobytes() == rb[name].tobytes(), name
+    assert (a / "progress.csv").read_bytes() == (b / "progress.csv").read_bytes()
+
+
+@pytest.mark.parametrize("method", PG_METHODS)
+def test_resume_equals_an_uninterrupted_run(method, tmp_path, monkeypatch):
+    config = tiny(method)
+    summary = runner.run(config, tmp_path / "whole")
+    stop_before_task(monkeypatch, 2)
+    with pytest.raises(KeyboardInterrupt):
+        runner.run(config, tmp_path / "cut")
+    assert checkpoint.tasks_done(tmp_path / "cut" / "checkpoint") == 2
+    resumed = runner.run(config, tmp_path / "cut", resume=True)
+    same_files(tmp_path / "whole", tmp_path / "cut")
+    assert resumed["average_performance"] == summary["average_performance"]
+    results = load_npz(tmp_path / "whole" / "results.npz")
+    assert results["learning_curves"].shape == (3, 2)
+    assert results["p_final"].shape == results["p_end_of_task"].shape == (3,)
+    assert summary["average_performance"] == pytest.approx(results["p_final"].mean())
+
+
+def test_the_run_directory(tmp_path):
+    config = tiny("robust")
+    runner.run(config, tmp_path / "run")
+    stored = json.loads((tmp_path / "run" / "config.json").read_text())
+    assert PGConfig.from_json(stored) == config
+    rows = (tmp_path / "run" / "progress.csv").read_text().splitlines()
+    assert rows[0] == "task,iteration,value"
+    assert [r.split(",")[0] for r in rows[1:]] == ["-1"] * 2 + ["0"] * 2 + ["1"] * 2 + ["2"] * 2
+    results = load_npz(tmp_path / "run" / "results.npz")
+    values = [float(r.split(",")[2]) for r in rows[1:]]
+    assert values[:2] == list(results["pretrain_curve"])
+    assert values[2:] == list(results["learning_curves"].ravel())
+    tasks = load_npz(tmp_path / "run" / "tasks.npz")["tasks"]
+    assert tasks.shape == (3, 2)
+
+
+def test_a_damaged_checkpoint_is_refused(tmp_path, monkeypatch):
+    config = tiny("pg-naive")
+    stop_before_task(monkeypatch, 2)
+    with pytest.raises(KeyboardInterrupt):
+        runner.run(config, tmp_path / "run")
+    learner = tmp_path / "run" / "checkpoint" / "task-2" / "learner.npz"
+    learner.write_bytes(learner.read_bytes()[:-3])
+    with pytest.raises(checkpoint.CheckpointError, match="damaged"):
+        runner.run(config, tmp_path / "run", resume=True)
+
+
+def test_another_configuration_or_no_resume_is_refused(tmp_path, monkeypatch):
+    stop_before_task(monkeypatch, 1)
+    with pytest.raises(KeyboardInterrupt):
+        runner.run(tiny("maml"), tmp_path / "run")
+    with pytest.raises(RunError, match="--resume"):
+        runner.run(tiny("maml"), tmp_path / "run")
+    with pytest.raises(RunError, match="differs in: seed"):
+        runner.run(tiny("maml", seed=4), tmp_path / "run", resume=True)
+
+
+def test_bad_settings_are_refused():
+    with pytest.raises(RunError, match="unknown policy-gradient method"):
+        resolve_pg_config("navigation-v1", "naive")
+    with pytest.raises(RunError, match="iterations must be a positive"):
+        resolve_pg_config("navigation-v1", "robust", iterations=0)
+    with pytest.raises(RunError, match="two widths"):
+        resolve_pg_config("navigation-v1", "adaptive", hidden=(8, 8, 8))
+    assert resolve_pg_config("hopper", "llirl").iterations == 200  # hopper_llirl.sh: num_iter 200
+
+
+def test_the_command_line_runs_a_method(tmp_path):
+    out = tmp_path / "out"
+    args = [sys.executable, "-m", "dgcrl_ref", "navigation-v1", "--method", "pg-naive", "--tasks", "2",
+            "--iterations", "1", "--hidden", "4", "--out", str(out), "--quiet"]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    summary = json.loads((out / "seed_6" / "summary.json").read_text())
+    assert summary["method"] == "pg-naive" and summary["iterations"] == 1
+    assert np.isfinite(summary["average_performance"])
+    refused = subprocess.run([*args[:-1], "--reset", "actor"], capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2 and "--reset" in refused.stderr
+
+
+def test_sweep_points_of_the_policy_gradient_methods(tmp_path):
+    from dgcrl_ref.methods import resolve
+    from dgcrl_ref.sweep.points import Grid, expand
+
+    grid = Grid(("navigation-v1",), ("robust", "dgcrl"), (6,), {"reset": ("actor", "critic")},
+                {"demos": "paper-level", "tasks": 2, "iterations": 3, "episodes": 4})
+    points = expand(grid)
+    assert [p.label for p in points] == ["robust", "dgcrl+reset=actor", "dgcrl+reset=critic", "reference"]
+    robust = points[0]
+    assert robust.settings(tmp_path) == {"tasks": 2, "iterations": 3}  # no demos, reset or episodes
+    config = resolve(robust.env, robust.method, robust.seed, **robust.settings(tmp_path))
+    assert isinstance(config, PGConfig) and (config.tasks, config.iterations) == (2, 3)
+    assert "iterations" not in points[-1].settings(tmp_path)  # the TD3 reference takes episodes
+    assert expand(Grid(("navigation-v1",), ("llirl",), (6,)))[-1].method == "reference"  # FT needs it
+    with pytest.raises(RunError, match="takes no demos"):
+        resolve("navigation-v1", "maml", 6, demos="paper-level")
+    with pytest.raises(RunError, match="takes episodes"):
+        resolve("navigation-v1", "dgcrl", 6, iterations=3)
+
+
+def test_a_sweep_runs_a_policy_gradient_point_like_a_run(tmp_path):
+    out = tmp_path / "sweep"
+    args = [sys.executable, "-m", "dgcrl_ref", "sweep", "--envs", "navigation-v1", "--methods", "pg-naive",
+            "--tasks", "2", "--iterations", "1", "--hidden", "4", "--no-reference", "--out", str(out),
+            "--jobs", "1", "--quiet"]
+    done = subprocess.run(args, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr
+    config = resolve_pg_config("navigation-v1", "pg-naive", 6, tasks=2, iterations=1, hidden=(4,))
+    runner.run(config, tmp_path / "alone")
+    same_files(out / "navigation-v1" / "pg-naive" / "seed_6", tmp_path / "alone")
