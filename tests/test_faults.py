@@ -87,12 +87,15 @@ def test_a_stop_in_the_final_evaluation_loses_no_task(tmp_path):
 def test_a_real_sigint(tmp_path, demos):
     out = tmp_path / "out"
     args = args_for(out, demos)
-    args[args.index("3")] = "50"  # long enough to be interrupted
+    # long enough to be interrupted: 50 tasks of 20 episodes (minutes), though the signal comes
+    # right after the first checkpoint (2 episodes per task finished inside one poll under load)
+    args[args.index("3")], args[args.index("2")] = "50", "20"
     proc = subprocess.Popen([sys.executable, "-m", "dgcrl_ref", *args], stderr=subprocess.PIPE, text=True)
     latest = out / "seed_6" / "checkpoint" / "latest.json"
     deadline = time.monotonic() + 120
     while not latest.exists() and time.monotonic() < deadline and proc.poll() is None:
         time.sleep(0.05)
+    assert proc.poll() is None, "the run ended before it could be interrupted"
     proc.send_signal(signal.SIGINT)
     err = proc.communicate(timeout=120)[1]
     assert proc.returncode == errors.EXIT_INTERRUPTED, err
