@@ -1,7 +1,7 @@
 """``python -m dgcrl_ref rerun RUN_DIR --out NEW_DIR``: run again what a run directory records.
 
-A run directory's ``config.json`` is the whole configuration (:class:`dgcrl_ref.config.RunConfig`),
-with its starting repository named portably (relative to the run directory when both lie in
+A run directory's ``config.json`` is the whole configuration (:class:`dgcrl_ref.config.RunConfig`;
+a policy-gradient run's :class:`dgcrl_ref.pg.config.PGConfig`), with its starting repository named portably (relative to the run directory when both lie in
 one tree) and identified by content (``demos_sha256``). This command reads it, checks it as a
 new run's configuration is checked, refuses demonstrations whose content differs from the
 recorded ones, and runs it into ``--out``. Same configuration, same seed: the same results,
@@ -16,6 +16,8 @@ from dgcrl_ref import commandline
 from dgcrl_ref.config import RunConfig, RunError, load_initial_repository, make_env, validate
 from dgcrl_ref.errors import EXIT_OK
 from dgcrl_ref.io import load_json
+from dgcrl_ref.pg.config import PGConfig, is_pg_config
+from dgcrl_ref.pg.config import validate as validate_pg
 
 PROG = "python -m dgcrl_ref rerun"
 
@@ -30,11 +32,15 @@ def _parser() -> commandline.ArgumentParser:
     return p
 
 
-def stored_config(run_dir: Path) -> tuple[RunConfig, str | None]:
+def stored_config(run_dir: Path) -> tuple[RunConfig | PGConfig, str | None]:
     """The configuration ``run_dir/config.json`` holds, checked, and its recorded demos hash."""
     path = Path(run_dir) / "config.json"
     try:
         data = load_json(path)
+        if is_pg_config(data):
+            config = PGConfig.from_json(data)
+            validate_pg(config)
+            return config, None
         config = RunConfig.from_json(data, run_dir)
     except FileNotFoundError as err:
         raise RunError(f"{run_dir} is not a run directory ({path.name} is missing)") from err
@@ -44,7 +50,7 @@ def stored_config(run_dir: Path) -> tuple[RunConfig, str | None]:
     return config, data.get("demos_sha256")
 
 
-def check_demos(config: RunConfig, recorded: str | None) -> None:
+def check_demos(config: RunConfig | PGConfig, recorded: str | None) -> None:
     """The starting repository must hold what the run recorded (when it recorded it)."""
     if recorded is None:
         return
@@ -55,14 +61,14 @@ def check_demos(config: RunConfig, recorded: str | None) -> None:
 
 
 def _main(argv: list[str]) -> int:
+    from dgcrl_ref.methods import check_run_dir, per_task, run
     from dgcrl_ref.progress import Progress
-    from dgcrl_ref.runner import check_run_dir, run
 
     args = _parser().parse_args(argv)
     config, recorded = stored_config(args.run_dir)
     check_demos(config, recorded)
     check_run_dir(config, args.out, args.resume)
-    progress = Progress(config.tasks * config.episodes, enabled=not args.quiet)
+    progress = Progress(config.tasks * per_task(config), enabled=not args.quiet)
     summary = run(config, args.out, resume=args.resume, progress=progress,
                   command=f"{PROG} {shlex.join(argv)}")
     progress.message(f"[{config.method} seed {config.seed}] done: AP "

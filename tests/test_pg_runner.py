@@ -152,3 +152,15 @@ def test_a_sweep_runs_a_policy_gradient_point_like_a_run(tmp_path):
     config = resolve_pg_config("navigation-v1", "pg-naive", 6, tasks=2, iterations=1, hidden=(4,))
     runner.run(config, tmp_path / "alone")
     same_files(out / "navigation-v1" / "pg-naive" / "seed_6", tmp_path / "alone")
+
+
+def test_rerun_of_a_policy_gradient_run_gives_its_results(tmp_path):
+    from dgcrl_ref import rerun
+
+    runner.run(tiny("llirl"), tmp_path / "run")
+    assert rerun.main([str(tmp_path / "run"), "--out", str(tmp_path / "again"), "--quiet"]) == 0
+    same_files(tmp_path / "run", tmp_path / "again")
+    config = json.loads((tmp_path / "run" / "config.json").read_text())
+    (tmp_path / "bad").mkdir()
+    (tmp_path / "bad" / "config.json").write_text(json.dumps({**config, "iterations": 0}))
+    assert rerun.main([str(tmp_path / "bad"), "--out", str(tmp_path / "never")]) == 2

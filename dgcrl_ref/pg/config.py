@@ -88,13 +88,22 @@ def resolve_pg_config(env: str, method: str, seed: int = 6, tasks: int | None = 
                       iterations=ITERATIONS[env] if iterations is None else int(iterations),
                       task_seed=EVALUATION_TASK_SEED, batch_size=BATCH_SIZE,
                       hidden=tuple(default_hidden if hidden is None else hidden))
+    validate(config)
+    return config
+
+
+def validate(config: PGConfig) -> None:
+    """Every check of a configuration that can be made before work; RunError for the first that
+    fails (:func:`resolve_pg_config` runs it; so does a rerun of a stored config.json)."""
+    if config.env not in PRESETS or config.method not in LOOPS:
+        raise RunError(f"unknown environment or method: {config.env!r}, {config.method!r}")
     for name in ("tasks", "iterations", "batch_size"):
-        if getattr(config, name) < 1:
-            raise RunError(f"{name} must be a positive integer, got {getattr(config, name)}")
-    if config.seed < 0:
-        raise RunError(f"seed must be a non-negative integer, got {config.seed}")
+        value = getattr(config, name)
+        if not isinstance(value, int) or isinstance(value, bool) or value < 1:
+            raise RunError(f"{name} must be a positive integer, got {value!r}")
+    if not isinstance(config.seed, int) or isinstance(config.seed, bool) or config.seed < 0:
+        raise RunError(f"seed must be a non-negative integer, got {config.seed!r}")
     if not config.hidden or min(config.hidden) < 1:
         raise RunError(f"--hidden takes positive widths, got {config.hidden}")
-    if method == adaptive.METHOD and len(config.hidden) != 2:
+    if config.method == adaptive.METHOD and len(config.hidden) != 2:
         raise RunError(f"adaptive takes --hidden EMBED LSTM (two widths), got {config.hidden}")
-    return config
