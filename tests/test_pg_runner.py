@@ -164,3 +164,12 @@ def test_rerun_of_a_policy_gradient_run_gives_its_results(tmp_path):
     (tmp_path / "bad").mkdir()
     (tmp_path / "bad" / "config.json").write_text(json.dumps({**config, "iterations": 0}))
     assert rerun.main([str(tmp_path / "bad"), "--out", str(tmp_path / "never")]) == 2
+
+
+def test_the_cost_benchmark_splits_a_task(capsys):
+    from dgcrl_ref.pg import bench
+
+    m = bench.measure("navigation-v1", "robust", 1)
+    assert m["prepare_s"] > 0 and m["iteration_s"] > 0 and 0 < m["rollout_share"] < 1
+    assert bench.main(["--env", "navigation-v1", "--methods", "pg-naive", "--iterations", "1"]) == 0
+    assert "| pg-naive |" in capsys.readouterr().out

@@ -9,8 +9,8 @@ half-cheetah 108.2 min, ant 146.7 min, results/README.md), taken for naive and r
 other tasks or episodes scales linearly.
 
 The policy-gradient baselines (navigation, 50 tasks x 100 iterations of 16 rollouts, one thread):
-estimated from the first tasks of short runs on this project's 2-vCPU AMD EPYC, 2026-12-20
-(pg-naive, robust and llirl about 5 min, maml 20 min, adaptive 110 min: its LSTM); they scale
+``python -m dgcrl_ref.pg.bench --iterations 3`` on navigation-v3, 2-vCPU AMD EPYC, 2026-12-20
+(pg-naive 3.8-4.6 min, robust 3.9, llirl 5.4, maml 18.0, adaptive 116-131: its LSTM); they scale
 with the iterations. MuJoCo's have no measurement yet: the TD3 figure stands in.
 """
 from __future__ import annotations
@@ -23,7 +23,7 @@ FULL_RUN_MINUTES = {
     "half-cheetah": {"dgcrl": 108.2},
     "ant": {"dgcrl": 146.7},
 }
-PG_NAVIGATION_MINUTES = {"pg-naive": 5.0, "robust": 5.0, "llirl": 5.0, "maml": 20.0, "adaptive": 110.0}
+PG_NAVIGATION_MINUTES = {"pg-naive": 4.2, "robust": 3.9, "llirl": 5.4, "maml": 18.0, "adaptive": 124.0}
 PG_ITERATIONS = 100
 """Iterations per task of those figures (LLIRL's navigation ``num_iter``)."""
 REPLAY_MINUTES = 2 / 60
