@@ -1,13 +1,24 @@
 #!/usr/bin/env bash
-# The navigation-v3 reproduction (issue #14) as three sweeps, in the order that gives the most per
+# The navigation-v3 reproduction (issue #14) as sweeps, in the order that gives the most per
 # hour: the dgcrl/itr/etr main runs, the reference and naive baselines, then the studies. Run it
 # from the repository root in the project's environment; run it again and each sweep resumes
 # where it stopped. python results/harvest.py SWEEP DEST then copies the finished runs into results/.
+#
+# The committed campaign (results/navigation-v3/campaign/) was made before --curriculum
+# released-code became the released code's own loop: its dgcrl runs are the per-episode reading,
+# which --curriculum per-episode gives again bit for bit. The released code's loop (the default
+# now) is the last sweep, committed under results/navigation-v3/released-loop/.
 set -u
 S=${SWEEPS:-runs/sweeps}
 python -m dgcrl_ref sweep --envs navigation-v3 --methods dgcrl itr etr --seeds 6 14 20 202 405 \
-    --demos paper-level --no-reference --out $S/nav3-main --jobs 2 --quiet
+    --demos paper-level --curriculum per-episode --no-reference --out $S/nav3-main --jobs 2 --quiet
 python -m dgcrl_ref sweep --envs navigation-v3 --methods reference naive --seeds 6 14 20 202 405 \
     --out $S/nav3-baselines --jobs 2 --quiet
-python -m dgcrl_ref sweep ablation-reset sensitivity-demos curriculum --envs navigation-v3 \
-    --seeds 6 14 20 --demos paper-level --out $S/nav3-studies --jobs 2 --quiet
+python -m dgcrl_ref sweep ablation-reset sensitivity-demos --envs navigation-v3 --seeds 6 14 20 \
+    --demos paper-level --curriculum per-episode --out $S/nav3-studies --jobs 2 --quiet
+# The paper's reading (committed as nav3-studies/navigation-v3/dgcrl+curriculum=paper).
+python -m dgcrl_ref sweep --envs navigation-v3 --methods dgcrl --curriculum paper --seeds 6 14 20 \
+    --demos paper-level --no-reference --out $S/nav3-paper --jobs 2 --quiet
+# The released code's loop, the default reading (issue #24).
+python -m dgcrl_ref sweep --envs navigation-v3 --methods dgcrl etr --seeds 6 14 20 202 405 \
+    --demos paper-level --no-reference --out $S/nav3-faithful --jobs 2 --quiet
