@@ -173,3 +173,14 @@ def test_the_cost_benchmark_splits_a_task(capsys):
     assert m["prepare_s"] > 0 and m["iteration_s"] > 0 and 0 < m["rollout_share"] < 1
     assert bench.main(["--env", "navigation-v1", "--methods", "pg-naive", "--iterations", "1"]) == 0
     assert "| pg-naive |" in capsys.readouterr().out
+
+
+def test_the_report_reads_an_unfinished_policy_gradient_run(tmp_path, monkeypatch, capsys):
+    from dgcrl_ref import report
+
+    stop_before_task(monkeypatch, 2)
+    with pytest.raises(KeyboardInterrupt):
+        runner.run(tiny("robust"), tmp_path / "runs" / "robust")
+    assert report.main([str(tmp_path / "runs")]) == 0
+    out = capsys.readouterr().out
+    assert "| navigation-v1 | robust |" in out and "unfinished" in out

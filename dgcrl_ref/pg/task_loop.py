@@ -11,7 +11,8 @@ at the end (:meth:`~TaskLoop.policy_for`).
 The policies and learners live in named *slots* (``"policy"``, ``"pretrained"``,
 ``"cluster3"``, ...), in the order they were made. Between tasks the whole state is:
 
-- :meth:`~TaskLoop.arrays`: the learning curves, p_i(i Delta) and the method's extras;
+- :meth:`~TaskLoop.arrays`: the learning curves (``learning_curves``, as results.npz and the
+  report name them), p_i(i Delta) and the method's extras;
 - :meth:`~TaskLoop.state_dict`: each slot's flat parameters (``policy_<slot>``) and its
   learner's state (``learner_<slot>_<name>``, e.g. Adam's moments);
 - :meth:`~TaskLoop.json_state`: the slots' order, which have learners, the generators' states;
@@ -118,7 +119,7 @@ class TaskLoop:
 
     # -- the state between tasks ---------------------------------------------------------------
     def arrays(self) -> dict[str, np.ndarray]:
-        return {"curves": self.curves, "p_end_of_task": self.p_end, **self.extras}
+        return {"learning_curves": self.curves, "p_end_of_task": self.p_end, **self.extras}
 
     def state_dict(self) -> dict[str, np.ndarray]:
         out = {f"policy_{name}": policy.flat() for name, policy in self.policies.items()}
@@ -156,7 +157,7 @@ class TaskLoop:
                 prefix = f"learner_{name}_"
                 self.learners[name].load_state_dict(
                     {key[len(prefix):]: value for key, value in params.items() if key.startswith(prefix)})
-        self.curves[...] = arrays["curves"]
+        self.curves[...] = arrays["learning_curves"]
         self.p_end[...] = arrays["p_end_of_task"]
         for name in self.extras:
             self.extras[name] = np.array(arrays[name], dtype=self.extras[name].dtype)

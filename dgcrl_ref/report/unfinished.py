@@ -17,6 +17,7 @@ import numpy as np
 from dgcrl_ref import checkpoint
 from dgcrl_ref.config import LEARNING_METHODS
 from dgcrl_ref.io import load_npz
+from dgcrl_ref.pg.config import PG_METHODS
 from dgcrl_ref.report.files import ReportError, arrays_of, finite, read
 
 #: The reason printed in an AP or forgetting cell whose runs are all unfinished.
@@ -36,7 +37,8 @@ def checkpoint_folder(run_dir: Path, config: dict) -> tuple[int, Path]:
     tasks = planned_tasks(run_dir / "config.json", config)
     method = config["method"]
     learner = method in LEARNING_METHODS
-    files = checkpoint.expected_files(learner, learner, method == "dgcrl")
+    files = (checkpoint.expected_files(True, False, False) if method in PG_METHODS  # dgcrl_ref.pg.runner
+             else checkpoint.expected_files(learner, learner, method == "dgcrl"))
     try:
         return checkpoint.verified_folder(run_dir / "checkpoint", tasks, files)
     except checkpoint.CheckpointError as err:
