@@ -18,6 +18,7 @@ from dgcrl_ref.config import DEFAULTS, METHODS, RunConfig, RunError, resolve_con
 from dgcrl_ref.curriculum import CURRICULA, RESETS
 from dgcrl_ref.learner import DTYPES, available_backends
 from dgcrl_ref.schedule import BETA_SCHEDULES, NOISE_SCHEDULES
+from dgcrl_ref.envs.navigation import REWARD_TERMS
 from dgcrl_ref.episode_log import check_tensorboard, episodes_logged
 from dgcrl_ref.initial_demos import SHIPPED_SETS
 from dgcrl_ref.errors import EXIT_INTERRUPTED, EXIT_OK, EXIT_USAGE
@@ -53,6 +54,10 @@ def run_parser() -> ArgumentParser:
                    help="policy-gradient methods: iterations of 16 rollouts per task, and of "
                         "pre-/meta-training (default: the LLIRL scripts', 100 navigation, 200 "
                         "hopper, 500 half-cheetah and ant)")
+    p.add_argument("--reward", choices=list(REWARD_TERMS),
+                   help="policy-gradient methods on navigation: the reward variant (default "
+                        "authors, the environment of every other method; llirl: LLIRL's, which "
+                        "the paper's baseline numbers came from; SPEC.md section 2)")
     p.add_argument("--reset", choices=RESETS,
                    help=f"dgcrl's learner reset at each task (default {DEFAULTS['reset']})")
     p.add_argument("--demos", type=fraction_or_path,
@@ -115,7 +120,8 @@ def _pg_configs(args) -> list[PGConfig]:
     iterations = args.iterations or (QUICK["episodes"] if args.quick else None)
     tasks = args.tasks or (QUICK["tasks"] if args.quick else None)
     return [resolve_pg_config(args.env, args.method, s, tasks=tasks, iterations=iterations,
-                              hidden=tuple(args.hidden) if args.hidden else None) for s in args.seeds]
+                              hidden=tuple(args.hidden) if args.hidden else None,
+                              reward=args.reward) for s in args.seeds]
 
 
 def _configs(args) -> list[RunConfig]:
@@ -123,6 +129,9 @@ def _configs(args) -> list[RunConfig]:
         return _pg_configs(args)
     if args.iterations is not None:
         raise RunError(f"--iterations is for the policy-gradient methods; {args.method} takes --episodes")
+    if args.reward is not None:
+        raise RunError(f"--reward is for the policy-gradient methods; {args.method} runs the "
+                       "authors' reward")
     overrides = {
         "tasks": args.tasks, "episodes": args.episodes, "reset": args.reset,
         "beta_schedule": args.beta_schedule, "noise_schedule": args.noise_schedule,

@@ -11,7 +11,7 @@ from dgcrl_ref.pg.config import PG_METHODS, PGConfig, resolve_pg_config
 from dgcrl_ref.progress import Progress
 
 ALL_METHODS = METHODS + PG_METHODS
-PG_SETTINGS = ("tasks", "iterations", "hidden")
+PG_SETTINGS = ("tasks", "iterations", "hidden", "reward")
 """The settings a policy-gradient run takes (:func:`dgcrl_ref.pg.config.resolve_pg_config`)."""
 
 Config = RunConfig | PGConfig
@@ -19,19 +19,22 @@ Config = RunConfig | PGConfig
 
 def resolve(env: str, method: str, seed: int, **settings) -> Config:
     """The configuration of one run: ``resolve_config`` for the TD3 methods; for the
-    policy-gradient ones only ``tasks``, ``iterations`` and ``hidden`` (None ignored), anything
-    else given refused (RunError)."""
+    policy-gradient ones only :data:`PG_SETTINGS` (None ignored), anything else given refused
+    (RunError)."""
     if method not in PG_METHODS:
-        if settings.get("iterations") is not None:
-            raise RunError(f"iterations are for the policy-gradient methods; {method} takes episodes")
-        return resolve_config(env, method, seed, **{k: v for k, v in settings.items() if k != "iterations"})
+        for name in ("iterations", "reward"):
+            if settings.get(name) is not None:
+                raise RunError(f"{name} is a setting of the policy-gradient methods, not of {method}")
+        return resolve_config(env, method, seed, **{k: v for k, v in settings.items()
+                                                    if k not in ("iterations", "reward")})
     other = sorted(k for k, v in settings.items() if v is not None and k not in PG_SETTINGS)
     if other:
         raise RunError(f"{method} is a policy-gradient method: it takes no {', '.join(other)}")
     hidden = settings.get("hidden")
     return resolve_pg_config(env, method, seed, tasks=settings.get("tasks"),
                              iterations=settings.get("iterations"),
-                             hidden=None if hidden is None else tuple(hidden))
+                             hidden=None if hidden is None else tuple(hidden),
+                             reward=settings.get("reward"))
 
 
 def pg_settings(settings: dict) -> dict:

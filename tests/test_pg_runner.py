@@ -138,7 +138,7 @@ def test_sweep_points_of_the_policy_gradient_methods(tmp_path):
     assert expand(Grid(("navigation-v1",), ("llirl",), (6,)))[-1].method == "reference"  # FT needs it
     with pytest.raises(RunError, match="takes no demos"):
         resolve("navigation-v1", "maml", 6, demos="paper-level")
-    with pytest.raises(RunError, match="takes episodes"):
+    with pytest.raises(RunError, match="iterations is a setting of the policy-gradient methods"):
         resolve("navigation-v1", "dgcrl", 6, iterations=3)
 
 
@@ -184,3 +184,20 @@ def test_the_report_reads_an_unfinished_policy_gradient_run(tmp_path, monkeypatc
     assert report.main([str(tmp_path / "runs")]) == 0
     out = capsys.readouterr().out
     assert "| navigation-v1 | robust |" in out and "unfinished" in out
+
+
+def test_the_reward_variant_reaches_the_environments(tmp_path):
+    """v1's reward is the same in every variant (SPEC.md section 2): same bits; v3's is not."""
+    for env, same in (("navigation-v1", True), ("navigation-v3", False)):
+        runs = {}
+        for reward in ("authors", "llirl"):
+            config = dataclasses.replace(tiny("robust"), env=env, reward=reward)
+            runner.run(config, tmp_path / env / reward)
+            runs[reward] = load_npz(tmp_path / env / reward / "results.npz")["learning_curves"]
+        assert np.array_equal(runs["authors"], runs["llirl"]) == same, env
+    with pytest.raises(RunError, match="navigation reward"):
+        resolve_pg_config("hopper", "robust", reward="llirl")
+    from dgcrl_ref.methods import resolve
+
+    with pytest.raises(RunError, match="not of dgcrl"):
+        resolve("navigation-v3", "dgcrl", 6, reward="llirl")

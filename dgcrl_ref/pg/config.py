@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from dgcrl_ref.config import RunError
+from dgcrl_ref.envs.navigation import REWARD_TERMS
 from dgcrl_ref.pg import adaptive, llirl, maml_method, naive, robust
 from dgcrl_ref.pg.gaussian import HIDDEN
 from dgcrl_ref.pg.lstm import EMBED_SIZE, HIDDEN_SIZE
@@ -49,6 +50,10 @@ class PGConfig:
     hidden: tuple[int, ...]
     """Policy widths: the Gaussian MLP's hidden layers (2 x 200, ``baselines.py``:51-54); for
     ``adaptive`` (embedding width, LSTM width), 200 and 200 (``normal_mlp.py``:54-55)."""
+    reward: str = "authors"
+    """Navigation's reward variant (SPEC.md section 2): "authors" (default, the environment every
+    other method of the table runs), "llirl" (LLIRL's ``navigation.py``, the one the paper's
+    baseline numbers came from; differs on v2 and v3) or "paper-text". MuJoCo: "authors" only."""
 
     def to_json(self) -> dict:
         return {**dataclasses.asdict(self), "config_format": FORMAT}
@@ -66,8 +71,10 @@ class PGConfig:
         tasks = get_preset(self.env).sample_tasks(self.tasks, self.task_seed)
         widths = ({"embed_size": self.hidden[0], "hidden_size": self.hidden[1]}
                   if self.method == adaptive.METHOD else {"hidden": self.hidden})
+        env_kwargs = {"reward": self.reward} if self.env.startswith("navigation") else None
         return LOOPS[self.method](self.env, tasks, self.iterations, np.random.default_rng(self.seed),
-                                  batch_size=self.batch_size, on_iteration=on_iteration, **widths)
+                                  batch_size=self.batch_size, env_kwargs=env_kwargs,
+                                  on_iteration=on_iteration, **widths)
 
 
 def is_pg_config(data: dict) -> bool:
@@ -76,7 +83,8 @@ def is_pg_config(data: dict) -> bool:
 
 
 def resolve_pg_config(env: str, method: str, seed: int = 6, tasks: int | None = None,
-                      iterations: int | None = None, hidden: tuple[int, ...] | None = None) -> PGConfig:
+                      iterations: int | None = None, hidden: tuple[int, ...] | None = None,
+                      reward: str | None = None) -> PGConfig:
     """The paper's protocol for ``method`` on ``env``, with the given settings, or RunError."""
     if env not in PRESETS:
         raise RunError(f"unknown environment {env!r}; choose one of {', '.join(PRESETS)}")
@@ -87,7 +95,8 @@ def resolve_pg_config(env: str, method: str, seed: int = 6, tasks: int | None = 
                       tasks=DEFAULT_TASKS if tasks is None else int(tasks),
                       iterations=ITERATIONS[env] if iterations is None else int(iterations),
                       task_seed=EVALUATION_TASK_SEED, batch_size=BATCH_SIZE,
-                      hidden=tuple(default_hidden if hidden is None else hidden))
+                      hidden=tuple(default_hidden if hidden is None else hidden),
+                      reward="authors" if reward is None else reward)
     validate(config)
     return config
 
@@ -107,3 +116,7 @@ def validate(config: PGConfig) -> None:
         raise RunError(f"--hidden takes positive widths, got {config.hidden}")
     if config.method == adaptive.METHOD and len(config.hidden) != 2:
         raise RunError(f"adaptive takes --hidden EMBED LSTM (two widths), got {config.hidden}")
+    if config.reward not in REWARD_TERMS:
+        raise RunError(f"--reward must be one of {', '.join(REWARD_TERMS)}, got {config.reward!r}")
+    if config.reward != "authors" and not config.env.startswith("navigation"):
+        raise RunError(f"--reward {config.reward} is a navigation reward; {config.env} has one reward")

@@ -25,6 +25,7 @@ from pathlib import Path
 
 from dgcrl_ref import commandline
 from dgcrl_ref.config import RunError
+from dgcrl_ref.envs.navigation import REWARD_TERMS
 from dgcrl_ref.methods import ALL_METHODS
 from dgcrl_ref.curriculum import CURRICULA, RESETS
 from dgcrl_ref.errors import EXIT_FAILED_POINTS, EXIT_INTERRUPTED, EXIT_OK
@@ -63,7 +64,7 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--envs", nargs="+", choices=list(PRESETS), help="environments (a campaign's own by default)")
     p.add_argument("--methods", nargs="+", choices=ALL_METHODS,
                    help="methods (default dgcrl; the policy-gradient baselines pg-naive, robust, "
-                        "adaptive, maml, llirl take only --tasks, --iterations and --hidden)")
+                        "adaptive, maml, llirl take only --tasks, --iterations, --hidden and --reward)")
     p.add_argument("--seeds", nargs="+", type=commandline.seed, help="seeds (default 6; a campaign: its own)")
     p.add_argument("--reset", nargs="+", choices=RESETS, help="dgcrl reset strategies to sweep")
     p.add_argument("--demos", nargs="+", type=commandline.fraction_or_path, help="initial sets to sweep: fractions or directories")
@@ -74,6 +75,8 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--episodes", type=commandline.positive_int, help="episodes per task (default: table A.1)")
     p.add_argument("--iterations", type=commandline.positive_int,
                    help="policy-gradient methods: iterations per task (default: the LLIRL scripts')")
+    p.add_argument("--reward", choices=list(REWARD_TERMS),
+                   help="policy-gradient methods on navigation: the reward variant (default authors)")
     p.add_argument("--hidden", nargs="+", type=commandline.positive_int, help="hidden widths (default 400 300)")
     p.add_argument("--backend", help="learner backend (default numpy)")
     p.add_argument("--device", help="device of the backend (cpu; cuda: one GPU per Ray task)")
@@ -100,6 +103,7 @@ def _parser() -> commandline.ArgumentParser:
 
 def _common(args) -> dict:
     common = {"tasks": args.tasks, "episodes": args.episodes, "iterations": args.iterations,
+              "reward": args.reward,
               "backend": args.backend,
               "device": args.device, "hidden": list(args.hidden) if args.hidden else None}
     return {k: v for k, v in common.items() if v is not None}

@@ -104,6 +104,7 @@ class Point:
         if self.method in PG_METHODS:  # no demonstrations, no curriculum, no TD3 settings
             return pg_settings(settings)
         settings.pop("iterations", None)
+        settings.pop("reward", None)
         given = [v for v in (common.get("demos"), variant.get("demos")) if v is not None]
         settings.pop("demos", None)
         fractions = [v for v in given if isinstance(v, float)]
