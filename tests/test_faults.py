@@ -87,10 +87,12 @@ def test_a_stop_in_the_final_evaluation_loses_no_task(tmp_path):
 def test_a_real_sigint(tmp_path, demos):
     out = tmp_path / "out"
     args = args_for(out, demos)
-    # long enough to be interrupted: 50 tasks of 20 episodes (minutes), though the signal comes
-    # right after the first checkpoint (2 episodes per task finished inside one poll under load)
-    args[args.index("3")], args[args.index("2")] = "50", "20"
-    proc = subprocess.Popen([sys.executable, "-m", "dgcrl_ref", *args], stderr=subprocess.PIPE, text=True)
+    args[args.index("3")] = "50"  # long enough to be interrupted
+    # SIGINT at its default in the child, however the suite was started: a shell starts a
+    # background job with SIGINT ignored, the ignored disposition survives exec, and Python then
+    # installs no KeyboardInterrupt handler, so the run would go on to the end and exit 0.
+    proc = subprocess.Popen([sys.executable, "-m", "dgcrl_ref", *args], stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     latest = out / "seed_6" / "checkpoint" / "latest.json"
     deadline = time.monotonic() + 120
     while not latest.exists() and time.monotonic() < deadline and proc.poll() is None:
