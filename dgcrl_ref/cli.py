@@ -115,8 +115,6 @@ def _pg_configs(args) -> list[PGConfig]:
         names = ", ".join("--" + {"beta_schedule": "beta", "noise_schedule": "noise"}.get(n, n) for n in given)
         raise RunError(f"{args.method} is a policy-gradient method: it takes no {names}"
                        + (" (use --iterations)" if "episodes" in given else ""))
-    if len(set(args.seeds)) != len(args.seeds):
-        raise RunError("--seeds lists a seed twice")
     iterations = args.iterations or (QUICK["episodes"] if args.quick else None)
     tasks = args.tasks or (QUICK["tasks"] if args.quick else None)
     return [resolve_pg_config(args.env, args.method, s, tasks=tasks, iterations=iterations,
@@ -125,6 +123,8 @@ def _pg_configs(args) -> list[PGConfig]:
 
 
 def _configs(args) -> list[RunConfig]:
+    if len(set(args.seeds)) != len(args.seeds):
+        raise RunError("--seeds lists a seed twice")
     if args.method in PG_METHODS:
         return _pg_configs(args)
     if args.iterations is not None:
@@ -148,8 +148,6 @@ def _configs(args) -> list[RunConfig]:
         overrides["demos"] = None if args.demos == "default" else args.demos
     elif args.demos is not None:
         overrides["demos"] = str(Path(args.demos).resolve())
-    if len(set(args.seeds)) != len(args.seeds):
-        raise RunError("--seeds lists a seed twice")
     return [resolve_config(args.env, args.method, s, **overrides) for s in args.seeds]
 
 

@@ -64,15 +64,16 @@ def stored_config_path(run_dir: Path, resume: bool) -> Path | None:
     return config_path
 
 
-def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
+def check_against_stored(config, run_dir: Path, resume: bool, read, files: set[str]) -> None:
     """Refuse a run directory that cannot take this run (:func:`stored_config_path`), or one
-    whose run has another configuration or a damaged checkpoint."""
+    whose run has another configuration (``read(config_path)`` gives the stored one) or a
+    damaged checkpoint (which must hold ``files``). For every kind of run configuration."""
     run_dir = Path(run_dir)
     config_path = stored_config_path(run_dir, resume)
     if config_path is None:
         return
     try:
-        stored = RunConfig.from_json(load_json(config_path), run_dir)
+        stored = read(config_path)
     except (TypeError, KeyError, ValueError) as err:
         raise RunError(f"{config_path}: unreadable run configuration ({err})") from err
     if stored != config:
@@ -82,9 +83,15 @@ def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
                        f"(differs in: {', '.join(diff)}); choose another --out")
     root = run_dir / "checkpoint"
     if (root / checkpoint.LATEST).is_file() and not is_complete(run_dir):
-        files = checkpoint.expected_files(config.method in LEARNING_METHODS,
-                                          config.method in LEARNING_METHODS, config.method == "dgcrl")
         checkpoint.verified_folder(root, config.tasks, files)
+
+
+def check_run_dir(config: RunConfig, run_dir: Path, resume: bool) -> None:
+    """:func:`check_against_stored` for a TD3 method's run."""
+    learning = config.method in LEARNING_METHODS
+    check_against_stored(config, run_dir, resume,
+                         lambda path: RunConfig.from_json(load_json(path), run_dir),
+                         checkpoint.expected_files(learning, learning, config.method == "dgcrl"))
 
 
 def _check_same_demos(state: "_Run", run_dir: Path) -> None:

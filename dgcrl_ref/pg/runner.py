@@ -20,21 +20,19 @@ part of task 1.
 from __future__ import annotations
 
 import csv
-import dataclasses
 import time
 from pathlib import Path
 
 import numpy as np
 
 from dgcrl_ref import checkpoint, metrics
-from dgcrl_ref.config import RunError
 from dgcrl_ref.io import load_json, save_bytes, save_json, save_npz
 from dgcrl_ref.pg.config import PGConfig
 from dgcrl_ref.pg.protocol import PRETRAIN
 from dgcrl_ref.pg.task_loop import TaskLoop
 from dgcrl_ref.progress import Progress
 from dgcrl_ref.provenance import machine_info, versions
-from dgcrl_ref.runner import is_complete, stored_config_path
+from dgcrl_ref.runner import check_against_stored, is_complete
 
 CSV_NAME = "progress.csv"
 COLUMNS = ("task", "iteration", "value")
@@ -43,21 +41,9 @@ CHECKPOINT_FILES = checkpoint.expected_files(learner=True, buffer=False, reposit
 
 
 def check_run_dir(config: PGConfig, run_dir: Path, resume: bool) -> None:
-    """Refuse a run directory that cannot take this run (as :func:`dgcrl_ref.runner.check_run_dir`)."""
-    path = stored_config_path(run_dir, resume)
-    if path is None:
-        return
-    try:
-        stored = PGConfig.from_json(load_json(path))
-    except (TypeError, KeyError, ValueError) as err:
-        raise RunError(f"{path}: not a policy-gradient run's configuration ({err})") from err
-    if stored != config:
-        diff = [f.name for f in dataclasses.fields(config) if getattr(stored, f.name) != getattr(config, f.name)]
-        raise RunError(f"{run_dir} holds a run with a different configuration (differs in: "
-                       f"{', '.join(diff)}); choose another --out")
-    root = Path(run_dir) / "checkpoint"
-    if (root / checkpoint.LATEST).is_file() and not is_complete(run_dir):
-        checkpoint.verified_folder(root, config.tasks, CHECKPOINT_FILES)
+    """:func:`dgcrl_ref.runner.check_against_stored` for a policy-gradient run."""
+    check_against_stored(config, run_dir, resume, lambda path: PGConfig.from_json(load_json(path)),
+                         CHECKPOINT_FILES)
 
 
 class _Params:
@@ -153,9 +139,9 @@ def run(config: PGConfig, run_dir: Path, resume: bool = False, progress: Progres
     finally:
         log.close()
     started = time.monotonic()
-    result = loop.result()
+    p_final = loop.result().p_final
     elapsed += time.monotonic() - started
-    return _finish(config, run_dir, result.arrays(), elapsed, command)
+    return _finish(config, run_dir, {**loop.arrays(), "p_final": p_final}, elapsed, command)
 
 
 def _restore(loop: TaskLoop, root: Path) -> float:
@@ -170,9 +156,8 @@ def _restore(loop: TaskLoop, root: Path) -> float:
         raise checkpoint.CheckpointError(f"{root}: damaged checkpoint ({err})") from err
 
 
-def _finish(config: PGConfig, run_dir: Path, arrays: dict[str, np.ndarray], elapsed: float,
+def _finish(config: PGConfig, run_dir: Path, results: dict[str, np.ndarray], elapsed: float,
             command: str) -> dict:
-    results = {("learning_curves" if name == "curves" else name): value for name, value in arrays.items()}
     save_npz(run_dir / "results.npz", results, compressed=True)
     summary = {
         "env": config.env, "method": config.method, "seed": config.seed, "tasks": config.tasks,
