@@ -11,7 +11,7 @@ from dgcrl_ref.report.variants import variant_text
 
 V1, V3 = "navigation-v1", "navigation-v3"
 #: (settings, final return level) of the navigation-v1 dgcrl runs; plain dgcrl is the best.
-DGCRL_V1 = [({}, -2.0), ({"reset": "actor"}, -3.0), ({"reset": "critic"}, -3.5),
+DGCRL_V1 = [({}, -2.0), ({"reset": "actor"}, -3.0), ({"reset": "critic"}, -3.5), ({"reset": "none"}, -2.8),
             ({"demo_fraction": 0.2}, -4.0), ({"demo_fraction": 0.6}, -2.5),
             ({"curriculum": "per-episode"}, -2.1), ({"curriculum": "paper"}, -2.2)]
 
@@ -110,7 +110,9 @@ def test_replay_shows_ap_only_and_names_unfinished_runs(root):
 
 def test_ablation_and_curriculum_columns(root):
     header, v1, _ = table_lines(run(root, "--layout", "ablation-reset"))
-    assert [h for h in header if h.endswith(" AP")] == ["reset=actor AP", "reset=critic AP", "reset=both AP"]
+    assert [h for h in header if h.endswith(" AP")] == ["reset=actor AP", "reset=critic AP",
+                                                        "reset=both AP", "reset=none AP"]
+    assert v1[1] == "3 / 3 / 3 / 3"
     header, v1, _ = table_lines(run(root, "--layout", "curriculum"))
     assert header[1] == "Seeds (curriculum=released-code / curriculum=per-episode / curriculum=paper)"
     assert v1[1] == "3 / 3 / 3"
@@ -135,8 +137,8 @@ def test_the_plain_reading_of_a_report(root):
 
 def test_latex_layout(root):
     text = run(root, "--layout", "ablation-reset", "--format", "latex")
-    assert text.count(r"\begin{tabular}{lrlllllllll}") == 1 and text.count(r"\end{tabular}") == 1
-    assert "Seeds (reset=actor / reset=critic / reset=both)" in text
+    assert text.count(r"\begin{tabular}{lr" + "l" * 12 + "}") == 1 and text.count(r"\end{tabular}") == 1
+    assert "Seeds (reset=actor / reset=critic / reset=both / reset=none)" in text
     markdown = run(root, "--layout", "ablation-reset")
     assert text.count(r"\textbf{") == sum(cell.startswith("**") for line in table_lines(markdown)[1:]
                                            for cell in line)

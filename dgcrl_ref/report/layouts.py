@@ -6,7 +6,7 @@ layout          columns                                                        p
 ==============  =============================================================  ==================
 replay          AP of itr, etr, dgcrl                                          replay baselines
 sensitivity     dgcrl with --demos 0.2, 0.6, 1.0 (1.0: plain dgcrl), AP/FT/F  sensitivity
-ablation-reset  dgcrl with --reset actor, critic, both (both: plain dgcrl)     reset ablation
+ablation-reset  dgcrl with --reset actor, critic, both (plain dgcrl), none     reset ablation
 curriculum      dgcrl under each --curriculum, the plain one first (none)
 ==============  =============================================================  ==================
 
@@ -47,8 +47,11 @@ COLUMNS = {
     # The paper's 20%, 60% and 100% of the initial demonstration set (--demos FRACTION).
     "sensitivity": (_dgcrl("demos=0.2", "demo_fraction", "0.2"),
                     _dgcrl("demos=0.6", "demo_fraction", "0.6"), Column("demos=1.0", "dgcrl")),
+    # The paper's actor, critic and both; none: the released code as committed, whose reset
+    # calls are all commented out (DG_train.py), so nothing is reset between tasks.
     "ablation-reset": (_dgcrl("reset=actor", "reset", "actor"),
-                       _dgcrl("reset=critic", "reset", "critic"), Column("reset=both", "dgcrl")),
+                       _dgcrl("reset=critic", "reset", "critic"), Column("reset=both", "dgcrl"),
+                       _dgcrl("reset=none", "reset", "none")),
 }
 #: The metrics each column group shows: the paper's replay table gives AP only.
 SHOWN = {"replay": ("ap",), "sensitivity": METRICS, "ablation-reset": METRICS, "curriculum": METRICS}

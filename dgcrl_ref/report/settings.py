@@ -35,7 +35,8 @@ LAYOUTS = {
     "methods": "one row per env and method or variant: AP, FT, forgetting, and P(dgcrl > row)",
     "replay": "per env, the AP of itr, etr and dgcrl (the paper's replay baselines)",
     "sensitivity": "per env, dgcrl with --demos 0.2, 0.6 and 1.0 (the paper's sensitivity study)",
-    "ablation-reset": "per env, dgcrl with --reset actor, critic and both (the paper's ablation)",
+    "ablation-reset": ("per env, dgcrl with --reset actor, critic and both (the paper's "
+                       "ablation), and none (the released code as committed)"),
     "curriculum": "per env, dgcrl under each reading of Algorithm 1 (--curriculum), the plain one first",
 }
 
