@@ -38,6 +38,10 @@ Before measuring, the 1-minute load average is read; when other processes keep m
 than the largest thread count leaves free, a warning on stderr says the timings are suspect
 (the benchmark's threads would take turns with them), and the output's last line records it.
 Shapes whose networks or operands cannot fit in memory are refused first (exit code 2).
+
+The other benchmarks: ``python -m dgcrl_ref.bench sweep`` (parallel sweep throughput,
+:mod:`dgcrl_ref.sweep.bench`) and ``python -m dgcrl_ref.bench replay`` (replays recorded once
+against replays per task on the locomotion envs, :mod:`dgcrl_ref.task_free_bench`).
 """
 from __future__ import annotations
 
@@ -50,7 +54,7 @@ import time
 
 import numpy as np
 
-from dgcrl_ref import commandline
+from dgcrl_ref import commandline, task_free_bench
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.presets import get_preset
 
@@ -409,6 +413,7 @@ def _parser() -> commandline.ArgumentParser:
     sweep = sub.add_parser("sweep", help="parallel sweep throughput (dgcrl_ref.sweep.bench)")
     sweep.add_argument("--points", type=commandline.positive_int, default=4,
                        help="points of the throughput grid (default 4)")
+    task_free_bench.add_parser(sub)
     worker = sub.add_parser("td3-worker", help="internal: one part of td3, in this process")
     _shape_options(worker)
     worker.add_argument("--part", choices=["numpy", "torch", "matmul", "optimizer", "rollout"],
@@ -423,6 +428,14 @@ def main(argv: list[str] | None = None) -> int:
 
 def _main(argv: list[str] | None) -> int:
     args = _parser().parse_args(argv)
+    if args.what == "replay":
+        load = _check_machine(1)
+        try:
+            print(task_free_bench.table(args.env, args.demos, args.tasks))
+        except ImportError as err:  # MuJoCo missing: the env's message says what to install
+            raise UsageError(str(err)) from err
+        print(load)
+        return 0
     if args.what == "sweep":
         from dgcrl_ref.sweep import bench
 

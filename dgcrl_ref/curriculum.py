@@ -33,7 +33,7 @@ from typing import Callable
 
 import numpy as np
 
-from dgcrl_ref import schedule, trace
+from dgcrl_ref import schedule, task_free, trace
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import Episode, horizon, run_episode
 
@@ -203,3 +203,13 @@ def evaluate_agent(env, learner_act, repository: Repository | None) -> float:
     if repository is not None and len(repository):
         return repository.select(env, learner_act).threshold
     return run_episode(env, learner_act).ret
+
+
+def evaluate_on_tasks(env, learner_act, repository: Repository | None, tasks) -> np.ndarray:
+    """:func:`evaluate_agent` on each of ``tasks`` with one policy and repository, each replay
+    recorded once where the task enters only the reward (:mod:`dgcrl_ref.task_free`): the
+    same values, to the bit. Leaves the env on the last task."""
+    if repository is not None and len(repository):
+        selections = task_free.select_on_tasks(env, repository, learner_act, tasks)
+        return np.array([selection.threshold for selection in selections])
+    return task_free.policy_returns(env, learner_act, tasks)

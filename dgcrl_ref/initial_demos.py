@@ -22,7 +22,7 @@ import numpy as np
 
 import dgcrl_ref  # noqa: F401  (registers the environments)
 from dgcrl_ref import commandline
-from dgcrl_ref.curriculum import evaluate_agent, reset_learner, training_episode
+from dgcrl_ref.curriculum import evaluate_on_tasks, reset_learner, training_episode
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.io import unwritable_reason
 from dgcrl_ref.learner import action_bound, check_device, make_learner
@@ -58,14 +58,20 @@ DEFAULT_EPISODES = 10
 
 def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, seed: int = 0,
                              tasks: int | None = None, backend: str = "numpy",
-                             progress: Progress | None = None) -> Repository:
-    """The initial repository: improving noiseless rollouts of short TD3 runs on default tasks."""
+                             progress: Progress | None = None,
+                             bound: float | None = None) -> Repository:
+    """The initial repository: improving noiseless rollouts of short TD3 runs on default tasks.
+
+    ``bound``: the demonstrator's action bound, its actor head ``bound * tanh`` (exploration and
+    target noise are fractions of it, as always), at most the env's own bound (the default).
+    """
     preset = get_preset(env_name)
     K = tasks or preset.initial_demo_tasks
     env = gym.make(preset.env_id)
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
+    max_action = demonstrator_bound(env, bound)
     learner_seq, batch_seq = np.random.SeedSequence(seed).spawn(2)
-    learner = make_learner(backend, obs_dim, act_dim, action_bound(env.action_space),
+    learner = make_learner(backend, obs_dim, act_dim, max_action,
                            preset.td3, np.random.default_rng(learner_seq))
     buffer = ReplayBuffer(obs_dim, act_dim, preset.buffer_size)
     batch_rng = np.random.default_rng(batch_seq)
@@ -73,6 +79,7 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
     repository.provenance = {"builder": "dgcrl_ref.initial_demos.build_initial_repository",
                              "env": env_name, "episodes": episodes, "tasks": K, "seed": seed,
                              "default_task_seed": DEFAULT_TASK_SEED, "backend": backend,
+                             **({} if bound is None else {"action_bound": max_action}),
                              "versions": versions(), "blas": blas()}
     progress = progress or Progress(K * episodes, enabled=False)
     for k, task in enumerate(preset.sample_tasks(K, DEFAULT_TASK_SEED)):
@@ -88,6 +95,17 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
                 repository.add(evaluation.actions, "initial", k, e, best)
             progress.episode(seed, k, K, e, episodes, 0, evaluation.ret)
     return repository
+
+
+def demonstrator_bound(env: gym.Env, bound: float | None) -> float:
+    """The demonstrator's max_action: ``bound``, or the env's own bound when None; ValueError
+    for a bound the env's actions cannot reach (above its own) or not positive."""
+    own = action_bound(env.action_space)
+    if bound is None:
+        return own
+    if not 0 < bound <= own:
+        raise ValueError(f"--action-bound must lie in (0, {own:g}], the env's own bound; got {bound:g}")
+    return float(bound)
 
 
 def estimated_memory(env_name: str, env: gym.Env, tasks: int, episodes: int) -> dict[str, int]:
@@ -110,11 +128,8 @@ def measure_quality(env_name: str, repository: Repository) -> dict:
     sequence ends (SPEC.md section 3, ITR) -- exactly what ``--method itr`` reports."""
     preset = get_preset(env_name)
     env = gym.make(preset.env_id)
-    continuation = zero_policy(repository.act_dim)
-    returns = []
-    for task in preset.sample_tasks(QUALITY_TASKS, EVALUATION_TASK_SEED):
-        env.unwrapped.set_task(task)
-        returns.append(evaluate_agent(env, continuation, repository))
+    tasks = preset.sample_tasks(QUALITY_TASKS, EVALUATION_TASK_SEED)
+    returns = evaluate_on_tasks(env, zero_policy(repository.act_dim), repository, tasks)
     return {"itr_ap": float(np.mean(returns)), "demonstrations": len(repository),
             "evaluation_tasks": QUALITY_TASKS, "task_seed": EVALUATION_TASK_SEED}
 
@@ -127,6 +142,9 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--tasks", type=commandline.positive_int, help="K default tasks (default: the paper's K)")
     p.add_argument("--seed", type=commandline.seed, default=0, help="learner seed (default 0)")
     p.add_argument("--backend", default="numpy", help="learner backend (default numpy)")
+    p.add_argument("--action-bound", type=commandline.positive_float, metavar="B",
+                   help="the demonstrator's action bound: its actor head is B tanh (default: the "
+                   "env's own bound; 0.1 is our reading of the released MuJoCo sets, SPEC.md section 3)")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--out", type=Path, help="output directory, new or empty (default demos/ENV)")
     where.add_argument("--overwrite-shipped", nargs="?", const="default", choices=SHIPPED_SETS,
@@ -182,7 +200,7 @@ def _main(argv: list[str]) -> int:
     try:
         env = gym.make(get_preset(args.env).env_id)
         check_device(args.backend, "cpu")
-        action_bound(env.action_space)
+        demonstrator_bound(env, args.action_bound)
     except (ImportError, ValueError) as err:
         raise UsageError(str(err)) from err
     K = args.tasks or get_preset(args.env).initial_demo_tasks
@@ -192,7 +210,8 @@ def _main(argv: list[str]) -> int:
                          "lower --tasks or --episodes")
     progress = Progress(K * args.episodes, enabled=not args.quiet)
     started = time.monotonic()
-    repo = build_initial_repository(args.env, args.episodes, args.seed, args.tasks, args.backend, progress)
+    repo = build_initial_repository(args.env, args.episodes, args.seed, args.tasks, args.backend,
+                                    progress, args.action_bound)
     repo.provenance.update(command=recorded_command(argv),
                            build_time_s=round(time.monotonic() - started, 1))
     repo.quality = measure_quality(args.env, repo)

@@ -53,6 +53,12 @@ class Selection:
     returns: np.ndarray
     """Return of every demonstration, in repository order."""
 
+    @classmethod
+    def best_of(cls, returns: np.ndarray) -> "Selection":
+        """The highest return; ties go to the earliest demonstration."""
+        best = int(np.argmax(returns))
+        return cls(best, float(returns[best]), returns)
+
 
 class Repository:
     """An ordered collection of demonstrations for one action space and horizon."""
@@ -130,9 +136,7 @@ class Repository:
         """
         if not len(self):
             raise ValueError("cannot select a guide from an empty repository")
-        returns = replay_returns(env, self, continuation)
-        best = int(np.argmax(returns))
-        return Selection(best, float(returns[best]), returns)
+        return Selection.best_of(replay_returns(env, self, continuation))
 
     # --- files -----------------------------------------------------------------------------
 

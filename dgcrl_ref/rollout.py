@@ -44,6 +44,8 @@ class Episode:
     """r_1..r_L."""
     terminated: bool
     """True if the episode ended in a terminal state (not by the time limit)."""
+    info: np.ndarray | None = None
+    """The ``info_key`` entry of each step's info, (L,), when :func:`run_episode` was asked for one."""
 
     @property
     def ret(self) -> float:
@@ -98,27 +100,31 @@ def zero_policy(act_dim: int) -> Policy:
 
 
 def run_episode(env, policy: Policy, guide: np.ndarray | None = None, h: int = 0,
-                on_step: OnStep | None = None) -> Episode:
+                on_step: OnStep | None = None, info_key: str | None = None) -> Episode:
     """One episode: a_t = guide[t] for t < h, else policy(s_t), until :func:`episode_ends`.
 
     Every step goes through the env's wrappers; a wrapper that truncates earlier than H also
     ends the episode. An env without a TimeLimit has no H: ValueError (:func:`horizon`).
+    ``info_key``: also keep that entry of every step's info, as floats (``Episode.info``).
     """
     H = horizon(env)
     h = 0 if guide is None else min(h, len(guide))
     obs, _ = env.reset()
-    actions, rewards = [], []
+    actions, rewards, kept = [], [], []
     for t in count():
         action = np.asarray(guide[t] if t < h else policy(obs), dtype=np.float64)
-        next_obs, reward, terminated, truncated, _ = env.step(action)
+        next_obs, reward, terminated, truncated, info = env.step(action)
         if on_step is not None:
             on_step(obs, action, float(reward), next_obs, bool(terminated))
         actions.append(action)
         rewards.append(float(reward))
+        if info_key is not None:
+            kept.append(float(info[info_key]))
         obs = next_obs
         if truncated or episode_ends(t + 1, terminated, H):
             break
-    return Episode(np.array(actions), np.array(rewards), bool(terminated))
+    return Episode(np.array(actions), np.array(rewards), bool(terminated),
+                   np.array(kept) if info_key is not None else None)
 
 
 def steps_in_batches(env) -> bool:
@@ -131,8 +137,12 @@ def steps_in_batches(env) -> bool:
     one episode at a time, through its wrappers: guide selection sees the rewards training sees.
     """
     base = env.unwrapped
-    return (hasattr(base, "step_batch") and hasattr(base, "initial_states")
-            and all(isinstance(wrapper, PASSIVE_WRAPPERS) for wrapper in _wrappers(env)))
+    return hasattr(base, "step_batch") and hasattr(base, "initial_states") and only_passive_wrappers(env)
+
+
+def only_passive_wrappers(env) -> bool:
+    """Whether every wrapper around the base env is one of :data:`PASSIVE_WRAPPERS`."""
+    return all(isinstance(wrapper, PASSIVE_WRAPPERS) for wrapper in _wrappers(env))
 
 
 def run_batched(env, guides: np.ndarray, lengths: np.ndarray, policy: Policy) -> np.ndarray:

@@ -20,7 +20,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dgcrl_ref import checkpoint, metrics, released_loop, trace
+from dgcrl_ref import checkpoint, metrics, released_loop, task_free, trace
 from dgcrl_ref.config import (
     LEARNING_METHODS,
     REPOSITORY_METHODS,
@@ -30,7 +30,7 @@ from dgcrl_ref.config import (
     load_initial_repository,
     make_env,
 )
-from dgcrl_ref.curriculum import TaskRecord, evaluate_agent, learn_task
+from dgcrl_ref.curriculum import TaskRecord, evaluate_agent, evaluate_on_tasks, learn_task
 from dgcrl_ref.episode_log import EpisodeLog
 from dgcrl_ref.io import load_json, load_npz, save_json, save_npz, unwritable_reason
 from dgcrl_ref.learner import action_bound, make_learner
@@ -38,6 +38,7 @@ from dgcrl_ref.presets import get_preset
 from dgcrl_ref.progress import Progress
 from dgcrl_ref.provenance import machine_info, versions
 from dgcrl_ref.replay import ReplayBuffer
+from dgcrl_ref.repository import Selection
 from dgcrl_ref.rollout import zero_policy
 
 
@@ -148,6 +149,9 @@ class _Run:
         self.arrays = {**trace.empty(N, E), "p_end_of_task": np.full(N, np.nan),
                        "initial_thresholds": np.full(N, np.nan)}
         self.tasks_done, self.elapsed = 0, 0.0
+        self.recorded = None
+        """ITR/ETR on an env where the task enters only the reward: every demonstration's
+        replay, recorded once (the repository and the zero continuation never change)."""
 
     @property
     def act(self):
@@ -207,7 +211,7 @@ class _Run:
             return learn_task(i, self.env, self.learner, self.buffer, self.repository,
                               self.curriculum, self.batch_rng, on_episode)
         # ITR / ETR: no learning, so every episode executes the same best demonstration in full.
-        selection = self.repository.select(self.env, self.act)
+        selection = self.replay_selection(i)
         rows = trace.empty(c.episodes)
         length = self.repository[selection.index].length
         for e in range(c.episodes):
@@ -218,10 +222,28 @@ class _Run:
             on_episode(e, {name: rows[name][e] for name in rows})
         return TaskRecord(rows, selection.threshold)
 
+    def replay_selection(self, i: int) -> Selection:
+        """ITR / ETR: the guide of task i, from replays recorded once for the whole run where
+        the env allows it (:mod:`dgcrl_ref.task_free`; the same returns to the bit)."""
+        self.env.unwrapped.set_task(self.tasks[i])
+        if not task_free.reusable(self.env):
+            return self.repository.select(self.env, self.act)
+        if self.recorded is None:
+            self.recorded = task_free.record(self.env, self.repository, self.act)
+        return self.recorded.select(self.env, self.tasks[i])
+
     def evaluate(self, i: int) -> float:
         """p_i with the current policy and repository (SPEC.md section 4)."""
+        if self.learner is None:
+            return self.replay_selection(i).threshold
         self.env.unwrapped.set_task(self.tasks[i])
         return evaluate_agent(self.env, self.act, self.repository)
+
+    def evaluate_all(self) -> np.ndarray:
+        """p_i(T) of every task with the final policy and repository."""
+        if self.learner is None:
+            return np.array([self.evaluate(i) for i in range(self.config.tasks)])
+        return evaluate_on_tasks(self.env, self.act, self.repository, self.tasks)
 
 
 def run(config: RunConfig, run_dir: Path, resume: bool = False, progress: Progress | None = None,
@@ -274,7 +296,7 @@ def _run_task(state: _Run, i: int, progress: Progress, log: EpisodeLog) -> None:
 def _finish(state: _Run, command: str) -> dict:
     started = time.monotonic()
     c = state.config
-    p_final = np.array([state.evaluate(i) for i in range(c.tasks)])
+    p_final = state.evaluate_all()
     results = {**state.arrays, "p_final": p_final}
     save_npz(state.run_dir / "results.npz", results, compressed=True)
     if state.repository is not None:

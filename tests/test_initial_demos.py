@@ -176,10 +176,13 @@ def test_shipped_set_records_its_quality(env, name):
     assert np.isfinite(quality["itr_ap"])
 
 
-@pytest.mark.parametrize("env,name", [s for s in SETS if s[0].startswith("navigation")])
+@pytest.mark.parametrize("env,name", SETS)
 def test_recorded_quality_is_what_itr_measures(env, name):
-    """The ITR AP in repository.json is measure_quality's, to the bit (cheap on navigation; the
-    MuJoCo figures took 20-60 s each to measure and are checked when rebuilt)."""
+    """The ITR AP in repository.json is measure_quality's, to the bit. The MuJoCo sets' figures
+    were measured with every demonstration replayed on each of the 50 tasks, and are measured
+    here from one replay each (dgcrl_ref.task_free)."""
+    if PRESETS[env].env_id.endswith("Vel-v0"):
+        pytest.importorskip("mujoco", reason="the locomotion sets need the mujoco extra")
     repo = shipped(env, name)
     note = versions_note(repo)
     if note:

@@ -11,13 +11,15 @@ def two_sets(tmp_path_factory):
     for k in (1, 2):
         assert initial_demos.main(["navigation-v1", "--tasks", str(k), "--episodes", "1", "--quiet",
                                    "--out", str(root / f"k{k}")]) == 0
+    assert initial_demos.main(["navigation-v1", "--tasks", "1", "--episodes", "1", "--quiet",
+                               "--action-bound", "0.05", "--out", str(root / "bound")]) == 0
     return root
 
 
 def test_table_has_each_set_its_budget_quality_and_the_papers_itr(two_sets, tmp_path):
     assert sets.main([str(two_sets / "k1"), str(two_sets / "k2"), "--out", str(tmp_path / "q")]) == 0
     lines = (tmp_path / "q.md").read_text().splitlines()[2:]
-    assert [line.split(" | ")[1:4] for line in lines] == [["1", "1", "1"], ["2", "1", "2"]]
+    assert [line.split(" | ")[1:5] for line in lines] == [["1", "1", "", "1"], ["2", "1", "", "2"]]
     rows = sets.set_rows([two_sets / "k1", two_sets / "k2"])
     assert all(f"{r['itr_ap']:.2f}" in line and "-30.20" in line for r, line in zip(rows, lines))
     assert (tmp_path / "q.png").stat().st_size > 0 and (tmp_path / "q.pdf").is_file()
@@ -44,3 +46,28 @@ def test_each_row_says_which_set_it_is(two_sets):
 
     rows = sets.set_rows([two_sets / "k1", shipped_demos_dir("navigation-v1", "paper-level")])
     assert [r["set"] for r in rows] == ["built", "shipped: paper-level"]
+
+
+def test_a_demonstrator_with_a_smaller_action_bound(two_sets, capsys, tmp_path):
+    """--action-bound B: every stored action within B, the bound recorded and shown; a bound
+    above the env's own is refused."""
+    from dgcrl_ref.repository import Repository
+
+    repo = Repository.load(two_sets / "bound")
+    assert repo.provenance["action_bound"] == 0.05 and "action_bound" not in Repository.load(
+        two_sets / "k1").provenance
+    assert max(abs(d.actions).max() for d in repo) <= 0.05
+    assert [r["bound"] for r in sets.set_rows([two_sets / "k1", two_sets / "bound"])] == [None, 0.05]
+    assert sets.markdown(sets.set_rows([two_sets / "bound"])).splitlines()[2].split(" | ")[3] == "0.05"
+    assert initial_demos.main(["navigation-v1", "--tasks", "1", "--episodes", "1", "--quiet",
+                               "--action-bound", "0.2", "--out", str(tmp_path / "no")]) == 2
+    assert "--action-bound must lie in (0, 0.1]" in capsys.readouterr().err
+
+
+def test_rows_saved_before_the_bound_column_read_back(two_sets, tmp_path):
+    import json
+
+    assert sets.main([str(two_sets / "k1"), "--out", str(tmp_path / "q")]) == 0
+    rows = json.loads((tmp_path / "q.json").read_text())
+    (tmp_path / "old.json").write_text(json.dumps([{k: v for k, v in r.items() if k != "bound"} for r in rows]))
+    assert sets.set_rows([tmp_path / "old.json"]) == rows

@@ -52,8 +52,9 @@ class VelocityBody:
     low: float
     high: float
 
-    def reward(self, x_velocity: float, target: float) -> float:
-        """r = alive_bonus - error_weight |v_x - v_g|."""
+    def reward(self, x_velocity, target: float):
+        """r = alive_bonus - error_weight |v_x - v_g|, for one v_x (a float) or elementwise for
+        an array of them: the same IEEE operations in the same order, so the same bits."""
         return self.alive_bonus - self.error_weight * abs(x_velocity - target)
 
 
@@ -122,6 +123,11 @@ class _TargetVelocityEnv:
     (arguments: the Arguments section of each class)."""
 
     BODY: str
+    REWARD_INFO = "x_velocity"
+    """The info entry that, with the task, makes the reward (:meth:`task_rewards`). Nothing
+    else of a step depends on the task: the dynamics, the observation (v_g is not observed)
+    and termination ignore it, so a replay recorded once serves every task
+    (:mod:`dgcrl_ref.task_free`)."""
 
     def __init__(self, task=None, reset_noise_scale: float = 0.0, **kwargs: Any) -> None:
         _require_mujoco()
@@ -155,6 +161,11 @@ class _TargetVelocityEnv:
                 stacklevel=2,
             )
         self._task = value.copy()
+
+    def task_rewards(self, x_velocities: np.ndarray, task) -> np.ndarray:
+        """The rewards :meth:`step` gives on task ``task`` (v_g,) for the recorded
+        ``info["x_velocity"]`` of each step, to the bit."""
+        return self._spec.reward(np.asarray(x_velocities, dtype=np.float64), float(task[0]))
 
     def reset(self, *, seed: int | None = None, options: dict | None = None):
         """Gymnasium reset; ``options={"task": v_g}`` sets the task first."""

@@ -45,13 +45,16 @@ def set_rows(paths) -> list[dict]:
             raise ReportError(f"{path}: no provenance (env, tasks, episodes) or quality (itr_ap): "
                               "build it with python -m dgcrl_ref build-demos")
         rows.append({"env": made["env"], "K": made["tasks"], "E": made["episodes"],
+                     "bound": made.get("action_bound"),
                      "budget": made["tasks"] * made["episodes"], "demos": len(repo),
                      "build_s": made.get("build_time_s"), "itr_ap": quality["itr_ap"],
                      "set": set_label(Path(path), made)})
-    return sorted(rows, key=lambda r: (r["env"], r["budget"], r["E"]))
+    return sorted(rows, key=lambda r: (r["env"], r["bound"] or 0, r["budget"], r["E"]))
 
 
-ROW_KEYS = {"env", "K", "E", "budget", "demos", "build_s", "itr_ap", "set"}
+ROW_KEYS = {"env", "K", "E", "bound", "budget", "demos", "build_s", "itr_ap", "set"}
+"""A row's keys; ``bound`` is the demonstrator's action bound (``build-demos --action-bound``),
+None for the env's own, and rows saved before it existed read back with None."""
 
 
 def set_label(path: Path, made: dict) -> str:
@@ -69,9 +72,10 @@ def _saved_rows(path: Path) -> list[dict]:
         rows = load_json(path)
     except (OSError, ValueError) as err:
         raise ReportError(str(err)) from err
-    if not isinstance(rows, list) or not all(isinstance(r, dict) and set(r) == ROW_KEYS for r in rows):
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and set(r) | {"bound"} == ROW_KEYS
+                                             for r in rows):
         raise ReportError(f"{path}: not a table of sets (a list of rows with {sorted(ROW_KEYS)})")
-    return rows
+    return [{"bound": None, **r} for r in rows]
 
 
 @functools.lru_cache(maxsize=None)
@@ -82,12 +86,15 @@ def paper_itr(env: str) -> float | None:
 
 
 def markdown(rows: list[dict]) -> str:
-    lines = ["| env | K default tasks | E episodes each | budget K x E | demonstrations | build time | "
-             "ITR AP | paper's ITR AP | set |", "|---|---:|---:|---:|---:|---:|---:|---:|---|"]
+    """The table; the action bound column shows ``--action-bound`` where a build was given one
+    (blank: the env's own bound, 1 on MuJoCo and 0.1 on navigation)."""
+    lines = ["| env | K default tasks | E episodes each | action bound | budget K x E | demonstrations | "
+             "build time | ITR AP | paper's ITR AP | set |", "|---|---:|---:|---:|---:|---:|---:|---:|---:|---|"]
     for r in rows:
         paper = paper_itr(r["env"])
         build = "" if r["build_s"] is None else f"{r['build_s'] / 60:.1f} min"
-        lines.append(f"| {r['env']} | {r['K']} | {r['E']} | {r['budget']} | {r['demos']} | {build} | "
+        bound = "" if r["bound"] is None else f"{r['bound']:g}"
+        lines.append(f"| {r['env']} | {r['K']} | {r['E']} | {bound} | {r['budget']} | {r['demos']} | {build} | "
                      f"{r['itr_ap']:.2f} | {'' if paper is None else f'{paper:.2f}'} | {r['set']} |")
     return "\n".join(lines) + "\n"
 
@@ -106,11 +113,13 @@ def plot(rows: list[dict], base: Path) -> list[Path]:
         ax.set_axis_off()
     for ax, env in zip(axes, envs):
         mine = [r for r in rows if r["env"] == env]
-        for series, key, marker in (("K varies (E fixed)", "E", "o"), ("E varies (K fixed)", "K", "s")):
-            for fixed in sorted({r[key] for r in mine}):
-                points = sorted((r["budget"], r["itr_ap"]) for r in mine if r[key] == fixed)
+        for key, marker in (("E", "o"), ("K", "s")):  # K varies at fixed E, E varies at fixed K
+            for bound, fixed in sorted({(r["bound"] or 0, r[key]) for r in mine}):
+                points = sorted((r["budget"], r["itr_ap"]) for r in mine
+                                if r[key] == fixed and (r["bound"] or 0) == bound)
                 if len(points) > 1:
-                    ax.plot(*zip(*points), marker=marker, label=f"{key}={fixed}")
+                    ax.plot(*zip(*points), marker=marker, linestyle=":" if bound else "-",
+                            label=f"{key}={fixed}" + (f", bound {bound:g}" if bound else ""))
         ax.scatter([r["budget"] for r in mine], [r["itr_ap"] for r in mine], color="k", s=8, zorder=3)
         if paper_itr(env) is not None:
             ax.axhline(paper_itr(env), color="grey", linestyle="--", label="paper's ITR")
