@@ -1,0 +1,19 @@
+#!/usr/bin/env bash
+# The paper's navigation tables with all three versions side by side (issue #25), from the
+# committed runs, byte for byte. Run from the repository root in the project's environment.
+# Every dgcrl run here ran the default reading of Algorithm 1 (--curriculum released-code):
+# navigation-v1 and -v2 from their campaigns, navigation-v3 from results/navigation-v3/released-loop;
+# navigation-v3's reference, naive and itr runs (which never consult a curriculum) from its campaign.
+set -euo pipefail
+N=results/navigation
+V3=results/navigation-v3
+RUNS=""
+for d in results/navigation-v1/campaign results/navigation-v2/campaign $V3/campaign/nav3-baselines \
+         $V3/campaign/nav3-main/navigation-v3/itr $V3/released-loop/nav3-faithful; do
+    if [ -d $d ]; then RUNS="$RUNS $d"; fi   # a campaign with no finished run yet has no folder
+done
+python -m dgcrl_ref report $RUNS --paper --out $N/table.md   # also table_returns.png/.pdf
+python -m dgcrl_ref report $RUNS --paper --forgetting last-episode > $N/table_last-episode.md
+python -m dgcrl_ref report $RUNS --paper --layout replay > $N/table_replay.md
+python -m dgcrl_ref.report.figure $RUNS --out $N/returns
+python -m dgcrl_ref.report.curriculum $RUNS --out $N/curriculum
