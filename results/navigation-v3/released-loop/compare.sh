@@ -16,3 +16,4 @@ python -m dgcrl_ref report $RUNS $S --paper --forgetting last-episode > $R/table
 python -m dgcrl_ref.report.figure $RUNS $S --out $R/returns
 python -m dgcrl_ref.report.curriculum $R/nav3-faithful $C/nav3-main/navigation-v3/dgcrl $S --out $R/curriculum
 python $R/counts.py $R/nav3-faithful $C/nav3-main/navigation-v3/dgcrl > $R/counts.md
+python $R/late_drops.py > $R/late_drops.md
