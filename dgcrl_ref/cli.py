@@ -14,9 +14,9 @@ from pathlib import Path
 from dgcrl_ref import checkpoint
 from dgcrl_ref.commandline import (ArgumentParser, fraction_or_path, os_error_message, positive_int,
                                    run_command, seed)
-from dgcrl_ref.config import DEFAULTS, METHODS, RunConfig, RunError, resolve_config
+from dgcrl_ref.config import DEFAULTS, METHODS, RunConfig, RunError, flag, resolve_config
 from dgcrl_ref.curriculum import CURRICULA, RESETS
-from dgcrl_ref.learner import DTYPES, available_backends
+from dgcrl_ref.learner import DTYPES, NOISE_SCALES, available_backends
 from dgcrl_ref.schedule import BETA_SCHEDULES, NOISE_SCHEDULES
 from dgcrl_ref.envs.navigation import REWARD_TERMS
 from dgcrl_ref.episode_log import check_tensorboard, episodes_logged
@@ -84,6 +84,11 @@ def run_parser() -> ArgumentParser:
                    help="exploration noise: constant (table A.1) or schedule (0.08 - 0.07 e/E, "
                         "released navigation code); default schedule for the released code's "
                         f"loop on navigation, else {DEFAULTS['noise_schedule']}")
+    p.add_argument("--noise-scale", choices=NOISE_SCALES,
+                   help="how the noise values are read: bound (fractions of the action bound) or "
+                        "absolute (action units, as the released code adds them; on navigation, "
+                        f"whose bound is 0.1, ten times more noise); default {DEFAULTS['noise_scale']}; "
+                        "SPEC.md, deviations")
     p.add_argument("--backend", help=f"learner backend: {', '.join(available_backends())} "
                                     f"(default {DEFAULTS['backend']})")
     p.add_argument("--device", help=f"device for backends that have one (default {DEFAULTS['device']}; cuda)")
@@ -104,7 +109,7 @@ def run_parser() -> ArgumentParser:
     return p
 
 
-TD3_ONLY = ("episodes", "reset", "demos", "beta_schedule", "curriculum", "noise_schedule", "backend",
+TD3_ONLY = ("episodes", "reset", "demos", "beta_schedule", "curriculum", "noise_schedule", "noise_scale", "backend",
             "device", "dtype", "tensorboard")
 """Options of the TD3 methods that a policy-gradient method does not take."""
 
@@ -112,7 +117,7 @@ TD3_ONLY = ("episodes", "reset", "demos", "beta_schedule", "curriculum", "noise_
 def _pg_configs(args) -> list[PGConfig]:
     given = [name for name in TD3_ONLY if getattr(args, name) is not None]
     if given:
-        names = ", ".join("--" + {"beta_schedule": "beta", "noise_schedule": "noise"}.get(n, n) for n in given)
+        names = ", ".join(flag(n) for n in given)
         raise RunError(f"{args.method} is a policy-gradient method: it takes no {names}"
                        + (" (use --iterations)" if "episodes" in given else ""))
     iterations = args.iterations or (QUICK["episodes"] if args.quick else None)
@@ -135,7 +140,7 @@ def _configs(args) -> list[RunConfig]:
     overrides = {
         "tasks": args.tasks, "episodes": args.episodes, "reset": args.reset,
         "beta_schedule": args.beta_schedule, "noise_schedule": args.noise_schedule,
-        "curriculum": args.curriculum,
+        "curriculum": args.curriculum, "noise_scale": args.noise_scale,
         "backend": args.backend, "device": args.device, "dtype": args.dtype,
         "hidden": tuple(args.hidden) if args.hidden else None,
     }

@@ -16,7 +16,7 @@ from dgcrl_ref.curriculum import CurriculumConfig
 from dgcrl_ref.envs import HORIZON
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.initial_demos import SHIPPED_SETS, shipped_demos_dir
-from dgcrl_ref.learner import TD3Config, check_device
+from dgcrl_ref.learner import TD3Config, action_bound, check_device, noise_unit, with_noise_unit
 from dgcrl_ref.presets import EVALUATION_TASK_SEED, get_preset
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.td3 import network_memory
@@ -29,7 +29,7 @@ LEARNING_METHODS = ("dgcrl", "naive", "reference")
 REPOSITORY_METHODS = ("dgcrl", "itr", "etr")
 
 _LEARNER_KEYS = {"backend", "device", "dtype", "hidden", "layer_norm", "batch_size", "buffer_size",
-                 "noise_schedule", "exploration_noise"}
+                 "noise_schedule", "exploration_noise", "noise_scale"}
 _GUIDE_KEYS = {"reset", "beta_schedule", "delta_h", "curriculum"}
 OPTIONS_BY_METHOD = {
     "dgcrl": _LEARNER_KEYS | _GUIDE_KEYS | {"demos", "demo_fraction"},
@@ -52,7 +52,7 @@ FLAGS = {"beta_schedule": "--beta", "noise_schedule": "--noise", "demo_fraction"
 
 DEFAULTS = {"tasks": 50, "reset": "both", "beta_schedule": "paper", "noise_schedule": "constant",
             "demos": None, "demo_fraction": 1.0, "backend": "numpy", "device": "cpu",
-            "curriculum": "released-code"}
+            "curriculum": "released-code", "noise_scale": "bound"}
 """Every setting's default that does not depend on the environment (those come from
 :mod:`dgcrl_ref.presets`, table A.1): N = 50 tasks (the paper's section 5), reset both (its
 section 4), beta and noise as SPEC.md section 3 states, the NumPy backend on the CPU."""
@@ -88,7 +88,7 @@ class RunConfig:
     noise_schedule: str
     """Exploration noise: "constant" (table A.1) or "schedule" (0.08 to 0.01)."""
     exploration_noise: float
-    """sigma of the exploration noise, a fraction of the action bound (table A.1)."""
+    """sigma of the exploration noise (table A.1), read as ``noise_scale`` says."""
     delta_h: int
     """Delta_h, the rollback step of the guide horizon (table A.1)."""
     batch_size: int
@@ -110,6 +110,11 @@ class RunConfig:
     """The reading of Algorithm 1: "released-code", "per-episode" or "paper" (SPEC.md section 3).
     Last, with a default, so that configurations saved before it existed still load (as
     ``per-episode``: :func:`stored_curriculum`)."""
+    noise_scale: str = "bound"
+    """How the noise values (``exploration_noise``, the schedule, ``td3.policy_noise`` and
+    ``td3.noise_clip``) are read: "bound", fractions of the action bound, or "absolute", action
+    units as the released code adds them (:data:`dgcrl_ref.learner.NOISE_SCALES`; SPEC.md,
+    deviations). Configurations saved before it existed ran "bound" (:data:`LEGACY_NOISE_SCALE`)."""
 
     def to_json(self, run_dir: Path | None = None) -> dict:
         """The fields as JSON; with ``run_dir``, a ``demos`` directory is written relative to
@@ -125,7 +130,7 @@ class RunConfig:
         """The configuration ``config.json`` holds; a relative ``demos`` is resolved against
         ``run_dir``. Keys that record rather than configure (:data:`RECORD_KEYS`) are ignored."""
         data = {**{key: value for key, value in data.items() if key not in RECORD_KEYS},
-                "curriculum": stored_curriculum(data)}
+                "curriculum": stored_curriculum(data), "noise_scale": stored_noise_scale(data)}
         data["td3"] = TD3Config(**{**data["td3"], "hidden": tuple(data["td3"]["hidden"])})
         demos = data.get("demos")
         if run_dir is not None and _is_directory_setting(demos) and not Path(demos).is_absolute():
@@ -237,8 +242,10 @@ def validate(config: RunConfig) -> None:
 
 
 def curriculum_config(config: RunConfig) -> CurriculumConfig:
-    """The curriculum's share of a run's configuration (validated by CurriculumConfig)."""
+    """The curriculum's share of a run's configuration (validated by CurriculumConfig); ValueError
+    for an env whose action box TD3 cannot drive or an unknown noise scale."""
     return CurriculumConfig(
+        noise_unit=run_noise_unit(config),
         episodes=config.episodes, delta_h=config.delta_h, batch_size=config.batch_size,
         exploration_noise=config.exploration_noise, noise_schedule=config.noise_schedule,
         beta_schedule=config.beta_schedule, reset=config.reset,
@@ -262,6 +269,26 @@ LEGACY_CURRICULUM = "per-episode"
 CONFIG_FORMAT = 2
 """``config_format`` of config.json: 2 since the released code's loop took the name
 ``released-code`` (none before)."""
+
+
+LEGACY_NOISE_SCALE = "bound"
+"""What a config.json without ``noise_scale`` (made before 2026-12-21) ran."""
+
+
+def stored_noise_scale(data: dict) -> str:
+    """The noise scale a config.json's run used (:data:`LEGACY_NOISE_SCALE` when it names none)."""
+    return data.get("noise_scale") or LEGACY_NOISE_SCALE
+
+
+def run_noise_unit(config: RunConfig) -> float:
+    """:func:`dgcrl_ref.learner.noise_unit` of the run's scale and env; ValueError as it raises."""
+    return noise_unit(config.noise_scale, action_bound(make_env(config.env).action_space))
+
+
+def learner_td3(config: RunConfig) -> TD3Config:
+    """The TD3 hyperparameters the learner is built with: ``config.td3`` with sigma_p and c as
+    fractions of the action bound (:func:`dgcrl_ref.learner.with_noise_unit`)."""
+    return with_noise_unit(config.td3, run_noise_unit(config))
 
 
 def stored_curriculum(data: dict) -> str:

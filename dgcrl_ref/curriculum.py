@@ -55,7 +55,7 @@ class CurriculumConfig:
     batch_size: int
     """TD3 minibatch; updates start once the buffer holds one batch (released code)."""
     exploration_noise: float
-    """sigma of the Gaussian exploration noise, as a fraction of the action bound (table A.1)."""
+    """sigma of the Gaussian exploration noise (table A.1), in the units :attr:`noise_unit` converts."""
     noise_schedule: str = "constant"
     """"constant" (table A.1) or "schedule" (0.08 to 0.01, released navigation code)."""
     beta_schedule: str = "paper"
@@ -69,6 +69,10 @@ class CurriculumConfig:
     branch: str = "navigation"
     """Which branch of the released code's loop runs (``released-code`` only): "navigation"
     (DGTD3.py ``js_train_navi``) or "locomotion" (``js_train``), from the env's preset."""
+    noise_unit: float = 1.0
+    """The factor that turns the noise values above into fractions of the action bound: 1 when
+    they are fractions already (``--noise-scale bound``), 1 / max_action when they are absolute
+    (``absolute``, the released code's; :func:`dgcrl_ref.learner.noise_unit`)."""
 
     def __post_init__(self) -> None:
         if self.episodes <= 0 or self.batch_size <= 0 or self.delta_h < 0:
@@ -81,6 +85,20 @@ class CurriculumConfig:
             raise ValueError(f"unknown branch {self.branch!r}; choose from {BRANCHES}")
         schedule.beta(0, self.episodes, -1.0, self.beta_schedule)  # validates the names
         schedule.exploration_noise(0, self.episodes, self.exploration_noise, self.noise_schedule)
+        if not self.noise_unit > 0:
+            raise ValueError(f"noise_unit must be positive, got {self.noise_unit}")
+
+    def sigma(self, episode: int) -> float:
+        """The exploration std of 0-based ``episode``, as a fraction of the action bound (what
+        :meth:`~dgcrl_ref.learner.Learner.act` takes)."""
+        return self.noise_unit * schedule.exploration_noise(
+            episode, self.episodes, self.exploration_noise, self.noise_schedule)
+
+    def sigma_after_task(self) -> float:
+        """The exploration std the released code's agent carries out of a task (its schedule's
+        value after the last episode), as a fraction of the action bound."""
+        return self.noise_unit * schedule.noise_after_task(
+            self.episodes, self.exploration_noise, self.noise_schedule)
 
 
 @dataclass
@@ -165,7 +183,7 @@ def learn_task(i: int, env, learner, buffer, repository: Repository | None,
     rows = trace.empty(E)
 
     for e in range(E):                                                # 6: the task's E episodes
-        sigma = schedule.exploration_noise(e, E, config.exploration_noise, config.noise_schedule)
+        sigma = config.sigma(e)
         row = {"horizons": h, "guide_index": guide_index,
                "guide_length": 0 if guide is None else len(guide)}
         stats = trace.UpdateStats()

@@ -25,7 +25,7 @@ from dgcrl_ref import commandline
 from dgcrl_ref.curriculum import evaluate_on_tasks, reset_learner, training_episode
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.io import unwritable_reason
-from dgcrl_ref.learner import action_bound, check_device, make_learner
+from dgcrl_ref.learner import NOISE_SCALES, action_bound, check_device, make_learner, noise_unit, with_noise_unit
 from dgcrl_ref.presets import DEFAULT_TASK_SEED, EVALUATION_TASK_SEED, PRESETS, get_preset
 from dgcrl_ref.progress import Progress
 from dgcrl_ref.provenance import blas, versions
@@ -59,20 +59,23 @@ DEFAULT_EPISODES = 10
 def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, seed: int = 0,
                              tasks: int | None = None, backend: str = "numpy",
                              progress: Progress | None = None,
-                             bound: float | None = None) -> Repository:
+                             bound: float | None = None, noise_scale: str = "bound") -> Repository:
     """The initial repository: improving noiseless rollouts of short TD3 runs on default tasks.
 
-    ``bound``: the demonstrator's action bound, its actor head ``bound * tanh`` (exploration and
-    target noise are fractions of it, as always), at most the env's own bound (the default).
+    ``bound``: the demonstrator's action bound, its actor head ``bound * tanh``, at most the env's
+    own bound (the default). ``noise_scale``: how the preset's noise values are read, as
+    fractions of that bound or as action units (:data:`dgcrl_ref.learner.NOISE_SCALES`).
     """
     preset = get_preset(env_name)
     K = tasks or preset.initial_demo_tasks
     env = gym.make(preset.env_id)
     obs_dim, act_dim = env.observation_space.shape[0], env.action_space.shape[0]
     max_action = demonstrator_bound(env, bound)
+    unit = noise_unit(noise_scale, max_action)
+    sigma = unit * preset.exploration_noise
     learner_seq, batch_seq = np.random.SeedSequence(seed).spawn(2)
     learner = make_learner(backend, obs_dim, act_dim, max_action,
-                           preset.td3, np.random.default_rng(learner_seq))
+                           with_noise_unit(preset.td3, unit), np.random.default_rng(learner_seq))
     buffer = ReplayBuffer(obs_dim, act_dim, preset.buffer_size)
     batch_rng = np.random.default_rng(batch_seq)
     repository = Repository(act_dim, env.spec.max_episode_steps)
@@ -80,6 +83,7 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
                              "env": env_name, "episodes": episodes, "tasks": K, "seed": seed,
                              "default_task_seed": DEFAULT_TASK_SEED, "backend": backend,
                              **({} if bound is None else {"action_bound": max_action}),
+                             **({} if noise_scale == "bound" else {"noise_scale": noise_scale}),
                              "versions": versions(), "blas": blas()}
     progress = progress or Progress(K * episodes, enabled=False)
     for k, task in enumerate(preset.sample_tasks(K, DEFAULT_TASK_SEED)):
@@ -87,8 +91,7 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
         reset_learner(learner, buffer, "both")
         best = -np.inf
         for e in range(episodes):
-            training_episode(env, learner, buffer, batch_rng, preset.batch_size,
-                             preset.exploration_noise)
+            training_episode(env, learner, buffer, batch_rng, preset.batch_size, sigma)
             evaluation = run_episode(env, learner.act)
             if evaluation.ret > best:
                 best = evaluation.ret
@@ -145,6 +148,9 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--action-bound", type=commandline.positive_float, metavar="B",
                    help="the demonstrator's action bound: its actor head is B tanh (default: the "
                    "env's own bound; 0.1 is our reading of the released MuJoCo sets, SPEC.md section 3)")
+    p.add_argument("--noise-scale", choices=NOISE_SCALES, default="bound",
+                   help="how the preset's noise values are read: bound (fractions of the action "
+                        "bound; default) or absolute (action units, the released code's); SPEC.md, deviations")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--out", type=Path, help="output directory, new or empty (default demos/ENV)")
     where.add_argument("--overwrite-shipped", nargs="?", const="default", choices=SHIPPED_SETS,
@@ -211,7 +217,7 @@ def _main(argv: list[str]) -> int:
     progress = Progress(K * args.episodes, enabled=not args.quiet)
     started = time.monotonic()
     repo = build_initial_repository(args.env, args.episodes, args.seed, args.tasks, args.backend,
-                                    progress, args.action_bound)
+                                    progress, args.action_bound, args.noise_scale)
     repo.provenance.update(command=recorded_command(argv),
                            build_time_s=round(time.monotonic() - started, 1))
     repo.quality = measure_quality(args.env, repo)

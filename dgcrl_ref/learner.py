@@ -5,6 +5,7 @@ core, PyTorch, a third party's) is chosen by name through :func:`make_learner`.
 """
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from importlib.metadata import entry_points
 from typing import NamedTuple, Protocol, runtime_checkable
@@ -129,6 +130,30 @@ def add_exploration_noise(action: np.ndarray, noise_std: float, max_action: floa
     dimension, then clipped to [-max_action, max_action]."""
     action += rng.normal(0.0, noise_std * max_action, size=action.shape)
     clip_in_place(action, max_action)
+
+
+NOISE_SCALES = ("bound", "absolute")
+"""How a run reads its noise values (exploration sigma, TD3's sigma_p and c). ``bound``: as
+fractions of the action bound, as Fujimoto et al.'s TD3 scales them (ours until 2026-12-21).
+``absolute``: in action units, as the released code adds them (DGTD3.py ``choose_action``:
+N(0, 0.05), or the schedule 0.08 - 0.07 e / 100, added to the ``0.1 tanh`` navigation head;
+``learn``: N(0, 0.02) clamped to 0.02). The two agree where the bound is 1 (MuJoCo)."""
+
+
+def noise_unit(noise_scale: str, max_action: float) -> float:
+    """The factor that turns a noise value read as ``noise_scale`` into a fraction of the bound:
+    1 for ``bound``, 1 / max_action for ``absolute``."""
+    if noise_scale not in NOISE_SCALES:
+        raise ValueError(f"unknown noise scale {noise_scale!r}; choose from {', '.join(NOISE_SCALES)}")
+    return 1.0 if noise_scale == "bound" else 1.0 / max_action
+
+
+def with_noise_unit(td3: TD3Config, unit: float) -> TD3Config:
+    """``td3`` with sigma_p and c multiplied by ``unit`` (:func:`noise_unit`): the learner always
+    reads them as fractions of its bound; unit 1 returns ``td3`` itself."""
+    if unit == 1.0:
+        return td3
+    return dataclasses.replace(td3, policy_noise=td3.policy_noise * unit, noise_clip=td3.noise_clip * unit)
 
 
 def available_backends() -> list[str]:

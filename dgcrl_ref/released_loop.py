@@ -83,7 +83,7 @@ def learn_task(i: int, env, eval_env, learner, buffer, repository: Repository,
     E, H = config.episodes, horizon(env)
     rows, steps_of_task = trace.empty(E), 0
     for e in range(E):
-        sigma = schedule.exploration_noise(e, E, config.exploration_noise, config.noise_schedule)
+        sigma = config.sigma(e)
         row = {"horizons": guide.h, "guide_index": guide.index, "guide_length": len(guide.actions),
                "thresholds": guide.r_thr, "tests": 0, "passes": 0, "additions": 0, "repeats": 0,
                "betas": schedule.beta(e + 1, E, guide.r_thr, config.beta_schedule)}
@@ -145,7 +145,7 @@ def _plain_td3_task(env, eval_env, learner, buffer, config: CurriculumConfig,
     ``train``), with the noise the code's agent carries out of a guided task (its schedule's
     value after the last episode); curve points from the deterministic actor on ``eval_env``."""
     E = config.episodes
-    sigma = schedule.noise_after_task(E, config.exploration_noise, config.noise_schedule)
+    sigma = config.sigma_after_task()
     rows = trace.empty(E)
     for e in range(E):
         stats = trace.UpdateStats()

@@ -27,6 +27,7 @@ from dgcrl_ref.config import (
     RunConfig,
     RunError,
     curriculum_config,
+    learner_td3,
     load_initial_repository,
     make_env,
 )
@@ -136,7 +137,7 @@ class _Run:
                 max_action = action_bound(self.env.action_space)
             except ValueError as err:
                 raise RunError(str(err)) from err
-            self.learner = make_learner(config.backend, obs_dim, act_dim, max_action, config.td3,
+            self.learner = make_learner(config.backend, obs_dim, act_dim, max_action, learner_td3(config),
                                         np.random.default_rng(learner_seq), device=config.device)
             self.buffer = ReplayBuffer(obs_dim, act_dim, config.buffer_size)
         self.repository = self.demos_sha256 = None

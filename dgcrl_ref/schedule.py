@@ -73,7 +73,8 @@ def horizon_for_new_guide(h: int, guide_length: int) -> int:
 
 
 def exploration_noise(episode: int, episodes: int, sigma: float, schedule: str = "constant") -> float:
-    """Std of the Gaussian exploration noise (fraction of the action bound) in ``episode``.
+    """Std of the Gaussian exploration noise in ``episode``, in the run's noise scale (a fraction of
+    the action bound, or action units: :attr:`CurriculumConfig.noise_unit` turns it into a fraction).
 
     ``constant``: sigma (table A.1). ``schedule``: 0.08 - 0.07 k / E for the 0-based episode k,
     from 0.08 down to 0.08 - 0.07 (E - 1) / E (the released navigation code, E = 100 there).

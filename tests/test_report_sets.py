@@ -13,13 +13,15 @@ def two_sets(tmp_path_factory):
                                    "--out", str(root / f"k{k}")]) == 0
     assert initial_demos.main(["navigation-v1", "--tasks", "1", "--episodes", "1", "--quiet",
                                "--action-bound", "0.05", "--out", str(root / "bound")]) == 0
+    assert initial_demos.main(["navigation-v1", "--tasks", "1", "--episodes", "1", "--quiet",
+                               "--noise-scale", "absolute", "--out", str(root / "absolute")]) == 0
     return root
 
 
 def test_table_has_each_set_its_budget_quality_and_the_papers_itr(two_sets, tmp_path):
     assert sets.main([str(two_sets / "k1"), str(two_sets / "k2"), "--out", str(tmp_path / "q")]) == 0
     lines = (tmp_path / "q.md").read_text().splitlines()[2:]
-    assert [line.split(" | ")[1:5] for line in lines] == [["1", "1", "", "1"], ["2", "1", "", "2"]]
+    assert [line.split(" | ")[1:6] for line in lines] == [["1", "1", "", "", "1"], ["2", "1", "", "", "2"]]
     rows = sets.set_rows([two_sets / "k1", two_sets / "k2"])
     assert all(f"{r['itr_ap']:.2f}" in line and "-30.20" in line for r, line in zip(rows, lines))
     assert (tmp_path / "q.png").stat().st_size > 0 and (tmp_path / "q.pdf").is_file()
@@ -64,10 +66,19 @@ def test_a_demonstrator_with_a_smaller_action_bound(two_sets, capsys, tmp_path):
     assert "--action-bound must lie in (0, 0.1]" in capsys.readouterr().err
 
 
-def test_rows_saved_before_the_bound_column_read_back(two_sets, tmp_path):
+def test_a_demonstrator_with_absolute_noise(two_sets):
+    """--noise-scale absolute: recorded in the provenance and shown in the noise column, blank
+    for the default (fractions of the bound); its own curve in the figure."""
+    rows = sets.set_rows([two_sets / "k1", two_sets / "absolute"])
+    assert [r["noise"] for r in rows] == [None, "absolute"]
+    assert [line.split(" | ")[4] for line in sets.markdown(rows).splitlines()[2:]] == ["", "absolute"]
+
+
+@pytest.mark.parametrize("missing", [("bound",), ("noise",), ("bound", "noise")])
+def test_rows_saved_before_the_bound_and_noise_columns_read_back(two_sets, tmp_path, missing):
     import json
 
     assert sets.main([str(two_sets / "k1"), "--out", str(tmp_path / "q")]) == 0
     rows = json.loads((tmp_path / "q.json").read_text())
-    (tmp_path / "old.json").write_text(json.dumps([{k: v for k, v in r.items() if k != "bound"} for r in rows]))
+    (tmp_path / "old.json").write_text(json.dumps([{k: v for k, v in r.items() if k not in missing} for r in rows]))
     assert sets.set_rows([tmp_path / "old.json"]) == rows

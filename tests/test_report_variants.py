@@ -5,7 +5,7 @@ import json
 
 import numpy as np
 import pytest
-from run_dirs import SEEDS, write_run, write_unfinished
+from run_dirs import SEEDS, make_curves, write_run, write_unfinished
 
 from dgcrl_ref import metrics, report
 from dgcrl_ref.config import METHODS, resolve_config
@@ -49,6 +49,11 @@ def labelled(tmp_path, method, **config):
     ("itr", {"reset": "actor", "td3": {"hidden": [8]}, "demo_fraction": 0.6}, "itr [demos=0.6]"),
     ("etr", {"demos": "/runs/dgcrl/seed_6"}, "etr"),
     ("reference", {"td3": {"hidden": [8]}, "backend": "torch"}, "reference"),
+    # the noise scale: runs made before 2026-12-21 name none and ran "bound"
+    ("dgcrl", {"noise_scale": "absolute"}, "dgcrl [noise-scale=absolute]"),
+    ("dgcrl", {"noise_scale": "bound"}, "dgcrl"),
+    ("reference", {"noise_scale": "absolute"}, "reference [noise-scale=absolute]"),
+    ("itr", {"noise_scale": "absolute"}, "itr"),
 ])
 def test_labels(tmp_path, method, config, expected):
     assert labelled(tmp_path, method, **config) == expected
@@ -180,7 +185,33 @@ def test_two_references_of_one_seed(tmp_path, capsys):
     assert report.main([str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "two reference runs of env=navigation-v1 seed=6: " in err
-    assert "one reference per env and seed; references have no variants" in err
+    assert "one reference per env, seed and noise scale; references have no other variants" in err
+
+
+def test_each_noise_scale_has_its_own_reference(tmp_path):
+    """Forward transfer compares a run with TD3 under its own noise: dgcrl [noise-scale=absolute]
+    with reference [noise-scale=absolute], the plain dgcrl and a method without a learner (itr)
+    with the plain reference."""
+    absolute = {"noise_scale": "absolute"}
+    curves = {name: make_curves("dgcrl", 6, level=level) for name, level in
+              [("ref", -9.0), ("ref_abs", -3.0), ("dgcrl", -4.0), ("dgcrl_abs", -2.0), ("itr", -5.0)]}
+    write_run(tmp_path, ENV, "reference", 6, curves=curves["ref"])
+    write_run(tmp_path, ENV, "reference", 6, curves=curves["ref_abs"], settings=absolute)
+    write_run(tmp_path, ENV, "dgcrl", 6, curves=curves["dgcrl"])
+    write_run(tmp_path, ENV, "dgcrl", 6, curves=curves["dgcrl_abs"], settings=absolute)
+    write_run(tmp_path, ENV, "itr", 6, curves=curves["itr"])
+    ft = report.forward_transfer_by_run(report.load_runs([tmp_path]), ceiling="own")
+
+    def expected(mine, theirs):
+        offset = metrics.auc_offset(curves[mine], curves[theirs])
+        return metrics.forward_transfer_per_task(curves[mine], curves[theirs], offset, "largest-area")
+
+    scale = (("noise_scale", "absolute"),)
+    np.testing.assert_array_equal(ft[(ENV, "dgcrl", scale, 6)], expected("dgcrl_abs", "ref_abs"))
+    np.testing.assert_array_equal(ft[(ENV, "dgcrl", (), 6)], expected("dgcrl", "ref"))
+    np.testing.assert_array_equal(ft[(ENV, "itr", (), 6)], expected("itr", "ref"))
+    assert not np.array_equal(expected("dgcrl_abs", "ref_abs"), expected("dgcrl_abs", "ref"))
+    assert (ENV, "reference", scale, 6) not in ft
 
 
 def test_context_shared_by_an_env_is_no_variant_but_study_settings_stay():

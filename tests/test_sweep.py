@@ -71,6 +71,16 @@ def test_variants_apply_only_where_a_method_takes_them():
     assert [p.label for p in points] == ["dgcrl+reset=actor", "dgcrl+reset=critic", "naive", "reference"]
 
 
+def test_each_swept_noise_scale_gets_its_reference():
+    """The reference is TD3 under the run's noise: two scales swept, two references per seed;
+    itr has no learner and so no noise-scale variant."""
+    points = expand(Grid(("navigation-v1",), ("dgcrl", "itr"), (6,), {"noise_scale": ("bound", "absolute")}))
+    assert [p.label for p in points] == ["dgcrl+noise_scale=absolute", "dgcrl+noise_scale=bound", "itr",
+                                         "reference+noise_scale=absolute", "reference+noise_scale=bound"]
+    reference = points[3]
+    assert resolve_config(reference.env, "reference", 6, **reference.settings(Path("."))).noise_scale == "absolute"
+
+
 def test_local_sweep_equals_the_runs_made_one_by_one(local_sweep, demos, tmp_path):
     index = SweepIndex.load(local_sweep)
     assert set(index.status.values()) == {"done"} and len(index.points) == 10

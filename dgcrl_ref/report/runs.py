@@ -65,6 +65,11 @@ class Run:
     def label(self) -> str:
         return label(self.method, self.variant)
 
+    def setting(self, key: str) -> str | None:
+        """The label text of ``key`` in the run's variant or its env's shared context (None:
+        the default, or a setting the method does not use)."""
+        return dict(self.variant + self.context).get(key)
+
 
 def _check_root(root: Path) -> None:
     if not root.exists():
@@ -156,8 +161,9 @@ def _without_shared_context(runs: list[Run]) -> list[Run]:
 def _duplicate(run: Run, other: Path) -> ReportError:
     if run.method == REFERENCE:
         return ReportError(
-            f"two reference runs of env={run.env} seed={run.seed}: {other}, {run.path} (forward "
-            "transfer takes one reference per env and seed; references have no variants)")
+            f"two reference runs of env={run.env} seed={run.seed}{'' if not run.variant else ' ' + run.label}: "
+            f"{other}, {run.path} (forward transfer takes one reference per env, seed and noise scale; "
+            "references have no other variants)")
     return ReportError(f"two runs of env={run.env} method={run.label} seed={run.seed}: "
                        f"{other}, {run.path}")
 

@@ -1,4 +1,4 @@
-"""Forward transfer of every run against the reference run of its env and seed.
+"""Forward transfer of every run against the reference run of its env, seed and noise scale.
 
 ``--ft-ceiling`` picks the curves whose areas form max(A, AUC^b) (paper, section 5) and how the
 maximum is read (:data:`dgcrl_ref.metrics.CEILINGS`):
@@ -12,7 +12,9 @@ maximum is read (:data:`dgcrl_ref.metrics.CEILINGS`):
 FT_i does not depend on C (it cancels); C is the smallest offset making the areas in play
 non-negative (:func:`dgcrl_ref.metrics.auc_offset`).
 
-A run of a variant is compared with the reference of its env and seed, as every other run. An
+A run of a variant is compared with the reference of its env and seed, as every other run; a run
+of another noise scale, with the reference of that scale (a method without a learner: the
+default scale's), since the reference is TD3 under the same noise. An
 unfinished run, or one with an unfinished reference, has FT_i over the first k tasks, those
 finished by both; the curves that form a shared ceiling are every run's finished tasks.
 """
@@ -23,18 +25,21 @@ import numpy as np
 from dgcrl_ref import metrics
 from dgcrl_ref.report.runs import REFERENCE, Run
 
+NOISE_SCALE = "noise_scale"
+
 #: --ft-ceiling -> (the metrics module's reading of the maximum, whether other methods join A).
 _READINGS = {"shared": ("largest-area", True), "own": ("largest-area", False),
              "peak-return": ("peak-return", False)}
 
 
-def _references(runs: list[Run]) -> dict[tuple[str, int], Run]:
-    return {(r.env, r.seed): r for r in runs if r.method == REFERENCE}
+def _references(runs: list[Run]) -> dict[tuple[str, int, str | None], Run]:
+    return {(r.env, r.seed, r.setting(NOISE_SCALE)): r for r in runs if r.method == REFERENCE}
 
 
 def _reference_of(run: Run, references: dict) -> Run | None:
-    """The reference run of ``run``'s env and seed started for the same tasks and episodes."""
-    ref = references.get((run.env, run.seed))
+    """The reference run of ``run``'s env, seed and noise scale (the default's for a method
+    without a learner) started for the same tasks and episodes."""
+    ref = references.get((run.env, run.seed, run.setting(NOISE_SCALE)))
     if run.method == REFERENCE or ref is None:
         return None
     same = ref.tasks == run.tasks and ref.curves.shape[1] == run.curves.shape[1]

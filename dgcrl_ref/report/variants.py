@@ -14,6 +14,7 @@ curriculum          curriculum   ``released-code``, or the report's ``--plain-cu
                                  (runs made before 2026-12-19 record ``per-episode``)
 beta_schedule       beta         ``fixed`` for released-code on navigation, else ``paper``
 noise_schedule      noise        ``schedule`` for released-code dgcrl on navigation, else ``constant``
+noise_scale         noise-scale  ``bound`` (runs made before 2026-12-21 name none: ``bound``)
 demos               demos        null, or the set shipped for the env; else its folder name
 backend             backend      ``numpy``
 td3.dtype           dtype        ``float32`` (:class:`dgcrl_ref.learner.TD3Config`)
@@ -21,15 +22,16 @@ td3.hidden          hidden       400x300 (:class:`dgcrl_ref.learner.TD3Config`)
 ==================  ===========  =======================================================
 
 A method has a variant only in the settings it uses (:data:`dgcrl_ref.config.OPTIONS_BY_METHOD`;
-etr always names the DGCRL run it replays, so its ``demos`` is no variant). The reference has no
-variants: it is the baseline of forward transfer, one run per env and seed.
+etr always names the DGCRL run it replays, so its ``demos`` is no variant). The reference varies
+only in its noise scale: it is the baseline of forward transfer, one run per env, seed and noise
+scale (TD3 under that noise).
 """
 from __future__ import annotations
 
 from pathlib import Path
 
 from dgcrl_ref.config import DEFAULTS as RUN_DEFAULTS
-from dgcrl_ref.config import OPTIONS_BY_METHOD, schedule_defaults, stored_curriculum
+from dgcrl_ref.config import OPTIONS_BY_METHOD, schedule_defaults, stored_curriculum, stored_noise_scale
 from dgcrl_ref.presets import PRESETS
 from dgcrl_ref.initial_demos import shipped_demos_dir
 from dgcrl_ref.learner import TD3Config
@@ -41,27 +43,28 @@ PLAIN_CURRICULUM = RUN_DEFAULTS["curriculum"]
 #: config.json key -> the name a label gives it (the run command's flag), in label order.
 LABELS = {
     "reset": "reset", "demo_fraction": "demos", "curriculum": "curriculum",
-    "beta_schedule": "beta", "noise_schedule": "noise", "demos": "demos", "backend": "backend",
+    "beta_schedule": "beta", "noise_schedule": "noise", "noise_scale": "noise-scale", "demos": "demos",
+    "backend": "backend",
     "td3.dtype": "dtype", "td3.hidden": "hidden",
 }
 _TD3 = TD3Config()
 #: The defaults of resolve_config (dgcrl_ref.config.DEFAULTS), as label text; naive's reset is "none".
 DEFAULTS = {
     **{key: RUN_DEFAULTS[key] for key in ("reset", "curriculum", "beta_schedule", "noise_schedule",
-                                          "demos", "backend")},
+                                          "noise_scale", "demos", "backend")},
     "demo_fraction": f"{RUN_DEFAULTS['demo_fraction']:g}", "td3.dtype": _TD3.dtype,
     "td3.hidden": "x".join(map(str, _TD3.hidden)),
 }
 #: Settings that describe a whole comparison rather than a study: where every run of an env that
 #: uses one has the same value, it is said once under the table, not in every label.
-CONTEXT = ("demos", "backend", "td3.dtype", "td3.hidden", "beta_schedule", "noise_schedule")
+CONTEXT = ("demos", "backend", "td3.dtype", "td3.hidden", "beta_schedule", "noise_schedule", "noise_scale")
 #: Variant -> a tuple of (config.json key, label text) pairs, in LABELS order.
 Variant = tuple[tuple[str, str], ...]
 
 
 def _used_by(method: str) -> list[str]:
     if method == REFERENCE:
-        return []
+        return ["noise_scale"]
     if method not in OPTIONS_BY_METHOD:
         return list(LABELS)
     used = OPTIONS_BY_METHOD[method] - ({"demos"} if method == "etr" else set())
@@ -94,13 +97,17 @@ def _text(path: Path, env: str, key: str, value) -> str | None:
     return value
 
 
+#: Settings whose absence from a config.json means what the run made then, not today's default.
+_STORED = {"curriculum": stored_curriculum, "noise_scale": stored_noise_scale}
+
+
 def variant_of(path: Path, config: dict, plain_curriculum: str = PLAIN_CURRICULUM) -> Variant:
     """The settings of a run's config.json (at ``path``) that differ from its method's defaults;
     runs of ``plain_curriculum`` carry no curriculum label."""
     method, env = config["method"], config["env"]
     variant = []
     for key in _used_by(method):
-        value = stored_curriculum(config) if key == "curriculum" else _raw(config, key)
+        value = _STORED[key](config) if key in _STORED else _raw(config, key)
         if value is None:  # absent (older runs) or null: the default
             continue
         text = _text(path, env, key, value)

@@ -30,6 +30,7 @@ from dgcrl_ref.methods import ALL_METHODS
 from dgcrl_ref.curriculum import CURRICULA, RESETS
 from dgcrl_ref.errors import EXIT_FAILED_POINTS, EXIT_INTERRUPTED, EXIT_OK
 from dgcrl_ref.presets import PRESETS
+from dgcrl_ref.learner import NOISE_SCALES
 from dgcrl_ref.schedule import BETA_SCHEDULES, NOISE_SCHEDULES
 from dgcrl_ref.sweep import cost
 from dgcrl_ref.sweep.display import Display, status_text
@@ -40,7 +41,7 @@ from dgcrl_ref.sweep.points import CAMPAIGNS, Grid, Point, check, expand
 
 PROG = "python -m dgcrl_ref sweep"
 VARIANT_FLAGS = {"reset": "reset", "demos": "demos", "curriculum": "curriculum",
-                 "beta": "beta_schedule", "noise": "noise_schedule"}
+                 "beta": "beta_schedule", "noise": "noise_schedule", "noise_scale": "noise_scale"}
 """Sweep flag -> the setting whose values it sweeps."""
 
 
@@ -71,6 +72,8 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--curriculum", nargs="+", choices=CURRICULA, help="readings of Algorithm 1 to sweep")
     p.add_argument("--beta", nargs="+", choices=BETA_SCHEDULES, help="rollback schedules to sweep")
     p.add_argument("--noise", nargs="+", choices=NOISE_SCHEDULES, help="exploration noise schedules to sweep")
+    p.add_argument("--noise-scale", nargs="+", choices=NOISE_SCALES,
+                   help="noise scales to sweep (bound, absolute); a reference runs at each")
     p.add_argument("--tasks", type=commandline.positive_int, help="tasks per run (default 50)")
     p.add_argument("--episodes", type=commandline.positive_int, help="episodes per task (default: table A.1)")
     p.add_argument("--iterations", type=commandline.positive_int,

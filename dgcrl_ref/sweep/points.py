@@ -23,7 +23,7 @@ PAPER_SEEDS = (6, 14, 20, 202, 405)
 """The released code's five seeds (the paper reports 5 seeds)."""
 NAVIGATION = ("navigation-v1", "navigation-v2", "navigation-v3")
 MUJOCO = ("hopper", "half-cheetah", "ant")
-VARIANT_OPTIONS = ("reset", "demos", "curriculum", "beta_schedule", "noise_schedule")
+VARIANT_OPTIONS = ("reset", "demos", "curriculum", "beta_schedule", "noise_schedule", "noise_scale")
 """Settings a sweep may vary; each value list makes one variant per value."""
 
 
@@ -161,10 +161,13 @@ def expand(grid: Grid) -> list[Point]:
             else:
                 add(Point(env, method, seed, variant, common))
     if grid.with_reference:
-        # dict, not set: the order of first appearance, the same in every process
-        for env, seed in dict.fromkeys((p.env, p.seed) for p in points.values()
-                                       if p.method in ("dgcrl", "naive", *PG_METHODS)):
-            add(Point(env, "reference", seed, (), common))
+        # dict, not set: the order of first appearance, the same in every process. A swept noise
+        # scale gets a reference of its own: the reference is TD3 under that noise.
+        for env, seed, scale in dict.fromkeys((p.env, p.seed, dict(p.variant).get("noise_scale"))
+                                              for p in points.values()
+                                              if p.method in ("dgcrl", "naive", *PG_METHODS)):
+            variant = () if scale is None else (("noise_scale", scale),)
+            add(Point(env, "reference", seed, variant, common))
     return list(points.values())
 
 

@@ -1,7 +1,7 @@
 """python results/noise-scale/compare.py > results/noise-scale/compare.md: TD3 from scratch per
 task under our noise scale and under the released code's, task by task.
 
-For each navigation version with a run here (ENV/reference/seed_6, made by run.py), the same
+For each navigation version with a run here (ENV/reference/seed_6, TD3 under the released scale), the same
 tasks of the committed reference run of that version (seed 6, our noise: fractions of the
 action bound) beside it: per task, the mean of the learning curve over its 100 episodes, the
 last episode's point and p_i(i Delta) (the evaluation right after the task).
