@@ -94,6 +94,11 @@ class CurriculumConfig:
         return self.noise_unit * schedule.exploration_noise(
             episode, self.episodes, self.exploration_noise, self.noise_schedule)
 
+    def initial_sigma(self) -> float:
+        """The exploration std the released code's agent is made with (DGTD3's ``action_noise``:
+        table A.1's sigma, whatever the schedule), as a fraction of the action bound."""
+        return self.noise_unit * self.exploration_noise
+
     def sigma_after_task(self) -> float:
         """The exploration std the released code's agent carries out of a task (its schedule's
         value after the last episode), as a fraction of the action bound."""

@@ -67,17 +67,20 @@ class Guide:
 def learn_task(i: int, env, eval_env, learner, buffer, repository: Repository,
                config: CurriculumConfig, rng: np.random.Generator,
                on_episode: Callable[[int, dict], None] | None = None,
-               on_test: Callable[[dict], None] | None = None) -> TaskRecord:
+               on_test: Callable[[dict], None] | None = None,
+               guided_before: bool = False) -> TaskRecord:
     """Task M_i as the released code runs it (module docstring); ``eval_env`` holds the same
     task as ``env`` and takes every test and learning-curve rollout, so that a test in the
     middle of an episode leaves the training rollout where it was. ``on_test`` is told each
     test's row (:data:`TEST_COLUMNS`), as ``crosscheck curriculum --curriculum released-code``
-    reads them."""
+    reads them. ``guided_before``: whether an earlier task of the sequence was guided, which
+    sets the noise of a gated task (:func:`_plain_td3_task`)."""
     reset_learner(learner, buffer, config.reset)                      # (reset strategy)
     selection = repository.select(env, learner.act)                  # 3-4: guide and r_thr
     r_thr = selection.threshold
     if config.branch == "navigation" and not r_thr > NAVIGATION_GATE:
-        return _plain_td3_task(env, eval_env, learner, buffer, config, rng, r_thr, on_episode)
+        return _plain_td3_task(env, eval_env, learner, buffer, config, rng, r_thr, on_episode,
+                               guided_before)
     actions = repository[selection.index].actions
     guide = Guide(actions, selection.index, len(actions) - config.delta_h, r_thr)  # 5
     E, H = config.episodes, horizon(env)
@@ -140,12 +143,14 @@ def _test(guide: Guide, eval_env, learner, repository: Repository, config: Curri
 
 def _plain_td3_task(env, eval_env, learner, buffer, config: CurriculumConfig,
                     rng: np.random.Generator, r_thr: float,
-                    on_episode: Callable[[int, dict], None] | None) -> TaskRecord:
+                    on_episode: Callable[[int, dict], None] | None, guided_before: bool) -> TaskRecord:
     """A navigation task below :data:`NAVIGATION_GATE`: TD3 alone for E episodes (DGTD3.py
-    ``train``), with the noise the code's agent carries out of a guided task (its schedule's
-    value after the last episode); curve points from the deterministic actor on ``eval_env``."""
+    ``train``), with the noise the code's agent holds: ``js_train_navi`` sets it along its
+    schedule and leaves its value after the last episode, so after a guided task it is that
+    value, and before any its initial sigma (DGTD3's ``action_noise`` argument, table A.1's).
+    Curve points from the deterministic actor on ``eval_env``."""
     E = config.episodes
-    sigma = config.sigma_after_task()
+    sigma = config.sigma_after_task() if guided_before else config.initial_sigma()
     rows = trace.empty(E)
     for e in range(E):
         stats = trace.UpdateStats()

@@ -277,6 +277,39 @@ def test_navigation_tasks_below_the_gate_train_without_a_guide():
     assert np.all(record.trace["guide_index"] >= 0)
 
 
+class NoiseRecorder(LinearLearner):
+    """LinearLearner that remembers every exploration std it is asked for."""
+
+    def act(self, obs, noise_std=0.0):
+        if noise_std > 0:
+            self.stds.add(noise_std)
+        return super().act(obs, noise_std)
+
+    def reset(self, actor=True, critic=True):
+        self.stds = set()
+        super().reset(actor, critic)
+
+
+@pytest.mark.parametrize("guided_before, expected", [(False, 0.05), (True, 0.01)])
+@pytest.mark.parametrize("noise_unit", [1.0, 10.0])
+def test_a_gated_task_explores_with_the_noise_the_agent_holds(guided_before, expected, noise_unit):
+    """DGTD3 starts with action_noise = 0.05 (table A.1) and js_train_navi leaves it at its
+    schedule's last value, 0.08 - 0.07 = 0.01: a gated task's TD3 explores with 0.05 until a task
+    of the sequence has been guided, with 0.01 after (in the run's noise scale)."""
+    env, eval_env = make_point_env(H), make_point_env(H)
+    for e in (env, eval_env):
+        e.unwrapped.set_task(np.array([30.0, 30.0]))  # every return far below the gate
+    config = CurriculumConfig(episodes=2, delta_h=3, batch_size=8, exploration_noise=0.05,
+                              curriculum="released-code", branch="navigation", noise_schedule="schedule",
+                              noise_unit=noise_unit)
+    learner = NoiseRecorder(2, 2, 1.0)
+    record = released_loop.learn_task(0, env, eval_env, learner, ReplayBuffer(2, 2, 100),
+                                      task_repository(np.random.default_rng(0), np.array([0.5, 0.5])),
+                                      config, np.random.default_rng(0), guided_before=guided_before)
+    assert np.all(record.trace["guide_index"] == -1)
+    assert len(learner.stds) == 1 and learner.stds.pop() == pytest.approx(expected * noise_unit)
+
+
 def test_the_per_episode_loop_refuses_the_released_reading():
     config = CurriculumConfig(episodes=3, delta_h=3, batch_size=8, exploration_noise=0.1)
     from dgcrl_ref.curriculum import learn_task

@@ -155,3 +155,21 @@ def test_cli_writes_one_folder_per_seed(tmp_path, demos):
         config = json.loads((out / f"seed_{seed}" / "config.json").read_text())
         assert config["seed"] == seed and config["td3"]["hidden"] == [8]
         assert (out / f"seed_{seed}" / "summary.json").is_file()
+
+
+def test_the_released_loop_is_told_whether_a_task_was_guided_before(tmp_path, monkeypatch):
+    """A gated task's noise depends on the sequence so far (released_loop._plain_td3_task): the
+    runner tells task i whether any task before it had a guide, as the trace records."""
+    from dgcrl_ref import released_loop
+
+    told, original = [], released_loop.learn_task
+
+    def spy(*args, guided_before, **kwargs):
+        told.append(guided_before)
+        return original(*args, guided_before=guided_before, **kwargs)
+
+    monkeypatch.setattr(released_loop, "learn_task", spy)
+    runner.run(tiny_config("navigation-v3", tasks=4), tmp_path / "run")  # the shipped set guides
+    guided = (results(tmp_path / "run")["guide_index"] >= 0).any(axis=1)
+    assert told == [bool(guided[:i].any()) for i in range(4)]
+    assert told[0] is False and any(told)
