@@ -16,7 +16,7 @@ from dgcrl_ref.curriculum import CurriculumConfig
 from dgcrl_ref.envs import HORIZON
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.initial_demos import SHIPPED_SETS, shipped_demos_dir
-from dgcrl_ref.learner import TD3Config, action_bound, check_device, noise_unit, with_noise_unit
+from dgcrl_ref.learner import DEFAULT_NOISE_SCALE, TD3Config, action_bound, check_device, noise_unit, with_noise_unit
 from dgcrl_ref.presets import EVALUATION_TASK_SEED, get_preset
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.td3 import network_memory
@@ -52,7 +52,7 @@ FLAGS = {"beta_schedule": "--beta", "noise_schedule": "--noise", "demo_fraction"
 
 DEFAULTS = {"tasks": 50, "reset": "both", "beta_schedule": "paper", "noise_schedule": "constant",
             "demos": None, "demo_fraction": 1.0, "backend": "numpy", "device": "cpu",
-            "curriculum": "released-code", "noise_scale": "bound"}
+            "curriculum": "released-code", "noise_scale": DEFAULT_NOISE_SCALE}
 """Every setting's default that does not depend on the environment (those come from
 :mod:`dgcrl_ref.presets`, table A.1): N = 50 tasks (the paper's section 5), reset both (its
 section 4), beta and noise as SPEC.md section 3 states, the NumPy backend on the CPU."""
@@ -110,10 +110,11 @@ class RunConfig:
     """The reading of Algorithm 1: "released-code", "per-episode" or "paper" (SPEC.md section 3).
     Last, with a default, so that configurations saved before it existed still load (as
     ``per-episode``: :func:`stored_curriculum`)."""
-    noise_scale: str = "bound"
+    noise_scale: str = DEFAULT_NOISE_SCALE
     """How the noise values (``exploration_noise``, the schedule, ``td3.policy_noise`` and
-    ``td3.noise_clip``) are read: "bound", fractions of the action bound, or "absolute", action
-    units as the released code adds them (:data:`dgcrl_ref.learner.NOISE_SCALES`; SPEC.md,
+    ``td3.noise_clip``) are read: "absolute", action units as the released code adds them (the
+    default since 2026-12-21: table A.1 gives no unit, so the code's reading is the paper's), or
+    "bound", fractions of the action bound (:data:`dgcrl_ref.learner.NOISE_SCALES`; SPEC.md,
     deviations). Configurations saved before it existed ran "bound" (:data:`LEGACY_NOISE_SCALE`)."""
 
     def to_json(self, run_dir: Path | None = None) -> dict:

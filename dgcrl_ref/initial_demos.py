@@ -25,7 +25,7 @@ from dgcrl_ref import commandline
 from dgcrl_ref.curriculum import evaluate_on_tasks, reset_learner, training_episode
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.io import unwritable_reason
-from dgcrl_ref.learner import NOISE_SCALES, action_bound, check_device, make_learner, noise_unit, with_noise_unit
+from dgcrl_ref.learner import DEFAULT_NOISE_SCALE, NOISE_SCALES, action_bound, check_device, make_learner, noise_unit, with_noise_unit
 from dgcrl_ref.presets import DEFAULT_TASK_SEED, EVALUATION_TASK_SEED, PRESETS, get_preset
 from dgcrl_ref.progress import Progress
 from dgcrl_ref.provenance import blas, versions
@@ -59,7 +59,8 @@ DEFAULT_EPISODES = 10
 def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, seed: int = 0,
                              tasks: int | None = None, backend: str = "numpy",
                              progress: Progress | None = None,
-                             bound: float | None = None, noise_scale: str = "bound") -> Repository:
+                             bound: float | None = None,
+                             noise_scale: str = DEFAULT_NOISE_SCALE) -> Repository:
     """The initial repository: improving noiseless rollouts of short TD3 runs on default tasks.
 
     ``bound``: the demonstrator's action bound, its actor head ``bound * tanh``, at most the env's
@@ -83,7 +84,7 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
                              "env": env_name, "episodes": episodes, "tasks": K, "seed": seed,
                              "default_task_seed": DEFAULT_TASK_SEED, "backend": backend,
                              **({} if bound is None else {"action_bound": max_action}),
-                             **({} if noise_scale == "bound" else {"noise_scale": noise_scale}),
+                             "noise_scale": noise_scale,
                              "versions": versions(), "blas": blas()}
     progress = progress or Progress(K * episodes, enabled=False)
     for k, task in enumerate(preset.sample_tasks(K, DEFAULT_TASK_SEED)):
@@ -98,6 +99,12 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
                 repository.add(evaluation.actions, "initial", k, e, best)
             progress.episode(seed, k, K, e, episodes, 0, evaluation.ret)
     return repository
+
+
+def set_noise_scale(provenance: dict) -> str:
+    """The noise scale a set was built with: its provenance's ``noise_scale``, or ``bound`` for
+    a set that names none (built before 2026-12-21)."""
+    return provenance.get("noise_scale", "bound")
 
 
 def demonstrator_bound(env: gym.Env, bound: float | None) -> float:
@@ -148,9 +155,10 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--action-bound", type=commandline.positive_float, metavar="B",
                    help="the demonstrator's action bound: its actor head is B tanh (default: the "
                    "env's own bound; 0.1 is our reading of the released MuJoCo sets, SPEC.md section 3)")
-    p.add_argument("--noise-scale", choices=NOISE_SCALES, default="bound",
-                   help="how the preset's noise values are read: bound (fractions of the action "
-                        "bound; default) or absolute (action units, the released code's); SPEC.md, deviations")
+    p.add_argument("--noise-scale", choices=NOISE_SCALES, default=DEFAULT_NOISE_SCALE,
+                   help="how the preset's noise values are read: absolute (action units, the "
+                        f"released code's) or bound (fractions of the action bound; sets made "
+                        f"before 2026-12-21); default {DEFAULT_NOISE_SCALE}, as runs; SPEC.md, deviations")
     where = p.add_mutually_exclusive_group()
     where.add_argument("--out", type=Path, help="output directory, new or empty (default demos/ENV)")
     where.add_argument("--overwrite-shipped", nargs="?", const="default", choices=SHIPPED_SETS,

@@ -138,6 +138,10 @@ fractions of the action bound, as Fujimoto et al.'s TD3 scales them (ours until 
 ``absolute``: in action units, as the released code adds them (DGTD3.py ``choose_action``:
 N(0, 0.05), or the schedule 0.08 - 0.07 e / 100, added to the ``0.1 tanh`` navigation head;
 ``learn``: N(0, 0.02) clamped to 0.02). The two agree where the bound is 1 (MuJoCo)."""
+DEFAULT_NOISE_SCALE = "absolute"
+"""The scale of runs and builds that name none, since 2026-12-21: table A.1 gives its noise values
+without a unit, and the released code, which made the paper's numbers, adds them as action units.
+Runs and sets made before then ran ``bound`` and record no scale."""
 
 
 def noise_unit(noise_scale: str, max_action: float) -> float:

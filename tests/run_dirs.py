@@ -5,6 +5,7 @@ import numpy as np
 from dgcrl_ref.checkpoint import save_checkpoint
 from dgcrl_ref.config import CONFIG_FORMAT
 from dgcrl_ref.io import save_json, save_npz
+from dgcrl_ref.learner import DEFAULT_NOISE_SCALE
 
 TASKS, EPISODES, SEEDS = 4, 6, (6, 14, 20)
 #: Final level of each method's returns: dgcrl best, itr close behind, naive worst.
@@ -19,10 +20,12 @@ def make_curves(method, seed, env="navigation-v1", tasks=TASKS, level=None):
 
 
 def write_arrays(folder, env, method, seed, curves, p_end, p_final, settings=None):
-    """A finished run; ``settings``: more config.json keys (a variant's, e.g. {"reset": "actor"})."""
+    """A finished run as today's code writes it (config_format, noise_scale); ``settings``: more
+    config.json keys (a variant's, e.g. {"reset": "actor"}), replacing those."""
     save_json(folder / "config.json", {"env": env, "method": method, "seed": seed,
                                        "tasks": len(p_end), "episodes": curves.shape[1],
-                                       "config_format": CONFIG_FORMAT, **(settings or {})})
+                                       "config_format": CONFIG_FORMAT, "noise_scale": DEFAULT_NOISE_SCALE,
+                                       **(settings or {})})
     save_npz(folder / "results.npz", {"learning_curves": curves, "p_end_of_task": p_end,
                                       "p_final": p_final})
     save_json(folder / "summary.json", {"env": env, "method": method, "seed": seed,
@@ -59,7 +62,7 @@ def write_unfinished(root, env, method, seed, done, *, tasks=TASKS, settings=Non
     folder = root / env / folder_name(method, seed, settings)
     save_json(folder / "config.json", {"env": env, "method": method, "seed": seed, "tasks": tasks,
                                        "episodes": EPISODES, "config_format": CONFIG_FORMAT,
-                                       **(settings or {})})
+                                       "noise_scale": DEFAULT_NOISE_SCALE, **(settings or {})})
     save_checkpoint(folder / "checkpoint", done, arrays={"learning_curves": curves,
                                                         "p_end_of_task": p_end}, state={})
     return folder

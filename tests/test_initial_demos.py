@@ -5,7 +5,7 @@ import pytest
 
 from dgcrl_ref import initial_demos
 from dgcrl_ref.initial_demos import (DEFAULT_EPISODES, PROG, SHIPPED_SETS, build_initial_repository,
-                                    measure_quality, recorded_command, shipped_demos_dir)
+                                    measure_quality, recorded_command, set_noise_scale, shipped_demos_dir)
 from dgcrl_ref.presets import DEFAULT_TASK_SEED, PRESETS
 from dgcrl_ref.provenance import differing_blas, differing_versions
 from dgcrl_ref.repository import Repository
@@ -115,7 +115,8 @@ def test_shipped_set_starts_with_what_the_code_builds(env, name):
                     "test_shipped_navigation_set_rebuilds_closely_on_any_kernel checks it there")
     episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
     first = [d for d in repo if d.task == 0 and d.episode < episodes]
-    assert_same(build_initial_repository(env, episodes=episodes, tasks=1, seed=0), first)
+    assert_same(build_initial_repository(env, episodes=episodes, tasks=1, seed=0,
+                                         noise_scale=set_noise_scale(repo.provenance)), first)
 
 
 KERNEL_ATOL = 1e-6
@@ -135,7 +136,8 @@ def test_shipped_navigation_set_rebuilds_closely_on_any_kernel(env, name):
         pytest.skip(f"rebuild not compared: {note}")
     episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
     first = [d for d in repo if d.task == 0 and d.episode < episodes]
-    rebuilt = list(build_initial_repository(env, episodes=episodes, tasks=1, seed=0))
+    rebuilt = list(build_initial_repository(env, episodes=episodes, tasks=1, seed=0,
+                                            noise_scale=set_noise_scale(repo.provenance)))
     assert [(d.task, d.episode, d.length) for d in rebuilt] == [(d.task, d.episode, d.length) for d in first]
     for x, y in zip(rebuilt, first):
         np.testing.assert_allclose(x.actions, y.actions, rtol=0, atol=KERNEL_ATOL)

@@ -8,7 +8,7 @@ import pytest
 
 from dgcrl_ref import cli, runner
 from dgcrl_ref.config import RunConfig, RunError, curriculum_config, learner_td3, resolve_config
-from dgcrl_ref.initial_demos import build_initial_repository
+from dgcrl_ref.initial_demos import build_initial_repository, set_noise_scale
 from dgcrl_ref.io import load_npz
 from dgcrl_ref.learner import noise_unit, with_noise_unit
 from dgcrl_ref.presets import get_preset
@@ -29,8 +29,8 @@ def test_absolute_noise_is_action_units(env, bound):
     """The released code's values in action units: navigation's 0.08 - 0.07 e / E schedule and
     sigma_p = c = 0.02 are 0.8 and 0.2 of its bound 0.1; on MuJoCo (bound 1) the scales agree."""
     pytest.importorskip("mujoco") if env == "hopper" else None
-    config = resolve_config(env, "dgcrl", noise_scale="absolute")
-    plain = resolve_config(env, "dgcrl")
+    config = resolve_config(env, "dgcrl")  # the default: absolute
+    plain = resolve_config(env, "dgcrl", noise_scale="bound")
     curriculum, plain_curriculum = curriculum_config(config), curriculum_config(plain)
     for e in (0, 50, config.episodes - 1):
         assert curriculum.sigma(e) * bound == pytest.approx(plain_curriculum.sigma(e))
@@ -53,12 +53,10 @@ def test_with_noise_unit_leaves_the_rest():
 def test_an_absolute_run_is_a_bound_run_with_the_values_over_the_bound(tmp_path):
     """End to end: TD3 with absolute noise on navigation (bound 0.1) is, bit for bit, TD3 whose
     fractions of the bound are the values times 10 -- the learner and the loop read nothing else."""
-    absolute = resolve_config("navigation-v1", "reference", 3, noise_scale="absolute", **TINY)
-    bound = dataclasses.replace(
-        resolve_config("navigation-v1", "reference", 3, **TINY),
-        exploration_noise=absolute.exploration_noise * 10,
-        td3=with_noise_unit(absolute.td3, 10.0))
-    plain = resolve_config("navigation-v1", "reference", 3, **TINY)
+    absolute = resolve_config("navigation-v1", "reference", 3, **TINY)
+    plain = resolve_config("navigation-v1", "reference", 3, noise_scale="bound", **TINY)
+    bound = dataclasses.replace(plain, exploration_noise=absolute.exploration_noise * 10,
+                                td3=with_noise_unit(absolute.td3, 10.0))
     for name, config in (("absolute", absolute), ("bound", bound), ("plain", plain)):
         runner.run(config, tmp_path / name)
     a, b, p = (load_npz(tmp_path / n / "results.npz") for n in ("absolute", "bound", "plain"))
@@ -68,10 +66,11 @@ def test_an_absolute_run_is_a_bound_run_with_the_values_over_the_bound(tmp_path)
 
 
 def test_config_json_records_the_scale_and_old_ones_read_bound(tmp_path):
-    config = resolve_config("navigation-v1", "naive", noise_scale="absolute")
+    config = resolve_config("navigation-v1", "naive", noise_scale="bound")
     data = json.loads(json.dumps(config.to_json()))
-    assert data["noise_scale"] == "absolute"
+    assert data["noise_scale"] == "bound"
     assert RunConfig.from_json(data) == config
+    assert resolve_config("navigation-v1", "naive").noise_scale == "absolute"
     del data["noise_scale"]  # a config.json made before 2026-12-21
     assert RunConfig.from_json(data).noise_scale == "bound"
 
@@ -88,12 +87,11 @@ def test_bad_and_ignored_scales_are_refused(capsys, tmp_path):
 
 
 def test_builder_reads_the_scale_and_records_it():
-    """A set built with absolute noise on navigation differs from the bound build and says how
-    it was made; the default build's provenance names no scale (sets made before it ran bound)."""
-    plain = build_initial_repository("navigation-v3", episodes=2, tasks=1, seed=0)
-    absolute = build_initial_repository("navigation-v3", episodes=2, tasks=1, seed=0,
-                                        noise_scale="absolute")
-    assert "noise_scale" not in plain.provenance
-    assert absolute.provenance["noise_scale"] == "absolute"
+    """A set built with absolute noise (the default) on navigation differs from the bound build,
+    and each says how it was made (a set that names no scale, built before the option, ran bound)."""
+    absolute = build_initial_repository("navigation-v3", episodes=2, tasks=1, seed=0)
+    plain = build_initial_repository("navigation-v3", episodes=2, tasks=1, seed=0, noise_scale="bound")
+    assert (plain.provenance["noise_scale"], absolute.provenance["noise_scale"]) == ("bound", "absolute")
+    assert set_noise_scale({}) == "bound"
     assert any(not np.array_equal(x.actions, y.actions) for x, y in zip(plain, absolute)) \
         or len(plain) != len(absolute)

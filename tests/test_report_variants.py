@@ -17,8 +17,10 @@ ENV = "navigation-v1"
 
 def labelled(tmp_path, method, **config):
     """The label of a run of ``method`` whose config.json holds ``config`` (written by today's
-    code unless ``config_format`` is None: a run made before 2026-12-19)."""
-    full = {"env": ENV, "method": method, "seed": 6, "config_format": 2, **config}
+    code unless ``config_format`` is None: a run made before 2026-12-19; ``noise_scale`` None: a
+    run made before 2026-12-21)."""
+    full = {"env": ENV, "method": method, "seed": 6, "config_format": 2, "noise_scale": "absolute", **config}
+    full = {key: value for key, value in full.items() if not (key == "noise_scale" and value is None)}
     return label(method, variant_of(tmp_path / "config.json", full))
 
 
@@ -50,10 +52,11 @@ def labelled(tmp_path, method, **config):
     ("etr", {"demos": "/runs/dgcrl/seed_6"}, "etr"),
     ("reference", {"td3": {"hidden": [8]}, "backend": "torch"}, "reference"),
     # the noise scale: runs made before 2026-12-21 name none and ran "bound"
-    ("dgcrl", {"noise_scale": "absolute"}, "dgcrl [noise-scale=absolute]"),
-    ("dgcrl", {"noise_scale": "bound"}, "dgcrl"),
-    ("reference", {"noise_scale": "absolute"}, "reference [noise-scale=absolute]"),
-    ("itr", {"noise_scale": "absolute"}, "itr"),
+    ("dgcrl", {"noise_scale": "bound"}, "dgcrl [noise-scale=bound]"),
+    ("dgcrl", {"noise_scale": None}, "dgcrl [noise-scale=bound]"),
+    ("dgcrl", {"noise_scale": "absolute"}, "dgcrl"),
+    ("reference", {"noise_scale": "bound"}, "reference [noise-scale=bound]"),
+    ("itr", {"noise_scale": "bound"}, "itr"),
 ])
 def test_labels(tmp_path, method, config, expected):
     assert labelled(tmp_path, method, **config) == expected
@@ -189,16 +192,16 @@ def test_two_references_of_one_seed(tmp_path, capsys):
 
 
 def test_each_noise_scale_has_its_own_reference(tmp_path):
-    """Forward transfer compares a run with TD3 under its own noise: dgcrl [noise-scale=absolute]
-    with reference [noise-scale=absolute], the plain dgcrl and a method without a learner (itr)
+    """Forward transfer compares a run with TD3 under its own noise: dgcrl [noise-scale=bound]
+    with reference [noise-scale=bound], the plain dgcrl and a method without a learner (itr)
     with the plain reference."""
-    absolute = {"noise_scale": "absolute"}
+    fractions = {"noise_scale": "bound"}
     curves = {name: make_curves("dgcrl", 6, level=level) for name, level in
-              [("ref", -9.0), ("ref_abs", -3.0), ("dgcrl", -4.0), ("dgcrl_abs", -2.0), ("itr", -5.0)]}
+              [("ref", -9.0), ("ref_bound", -3.0), ("dgcrl", -4.0), ("dgcrl_bound", -2.0), ("itr", -5.0)]}
     write_run(tmp_path, ENV, "reference", 6, curves=curves["ref"])
-    write_run(tmp_path, ENV, "reference", 6, curves=curves["ref_abs"], settings=absolute)
+    write_run(tmp_path, ENV, "reference", 6, curves=curves["ref_bound"], settings=fractions)
     write_run(tmp_path, ENV, "dgcrl", 6, curves=curves["dgcrl"])
-    write_run(tmp_path, ENV, "dgcrl", 6, curves=curves["dgcrl_abs"], settings=absolute)
+    write_run(tmp_path, ENV, "dgcrl", 6, curves=curves["dgcrl_bound"], settings=fractions)
     write_run(tmp_path, ENV, "itr", 6, curves=curves["itr"])
     ft = report.forward_transfer_by_run(report.load_runs([tmp_path]), ceiling="own")
 
@@ -206,11 +209,11 @@ def test_each_noise_scale_has_its_own_reference(tmp_path):
         offset = metrics.auc_offset(curves[mine], curves[theirs])
         return metrics.forward_transfer_per_task(curves[mine], curves[theirs], offset, "largest-area")
 
-    scale = (("noise_scale", "absolute"),)
-    np.testing.assert_array_equal(ft[(ENV, "dgcrl", scale, 6)], expected("dgcrl_abs", "ref_abs"))
+    scale = (("noise_scale", "bound"),)
+    np.testing.assert_array_equal(ft[(ENV, "dgcrl", scale, 6)], expected("dgcrl_bound", "ref_bound"))
     np.testing.assert_array_equal(ft[(ENV, "dgcrl", (), 6)], expected("dgcrl", "ref"))
     np.testing.assert_array_equal(ft[(ENV, "itr", (), 6)], expected("itr", "ref"))
-    assert not np.array_equal(expected("dgcrl_abs", "ref_abs"), expected("dgcrl_abs", "ref"))
+    assert not np.array_equal(expected("dgcrl_bound", "ref_bound"), expected("dgcrl_bound", "ref"))
     assert (ENV, "reference", scale, 6) not in ft
 
 

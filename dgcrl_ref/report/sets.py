@@ -15,7 +15,7 @@ import sys
 from pathlib import Path
 
 from dgcrl_ref import commandline
-from dgcrl_ref.initial_demos import SHIPPED_SETS, shipped_demos_dir
+from dgcrl_ref.initial_demos import SHIPPED_SETS, set_noise_scale, shipped_demos_dir
 from dgcrl_ref.io import load_json
 from dgcrl_ref.report.files import ReportError
 from dgcrl_ref.report.output import save_figure, write_bundle
@@ -45,18 +45,18 @@ def set_rows(paths) -> list[dict]:
             raise ReportError(f"{path}: no provenance (env, tasks, episodes) or quality (itr_ap): "
                               "build it with python -m dgcrl_ref build-demos")
         rows.append({"env": made["env"], "K": made["tasks"], "E": made["episodes"],
-                     "bound": made.get("action_bound"), "noise": made.get("noise_scale"),
+                     "bound": made.get("action_bound"), "noise": set_noise_scale(made),
                      "budget": made["tasks"] * made["episodes"], "demos": len(repo),
                      "build_s": made.get("build_time_s"), "itr_ap": quality["itr_ap"],
                      "set": set_label(Path(path), made)})
-    return sorted(rows, key=lambda r: (r["env"], r["noise"] or "", r["bound"] or 0, r["budget"], r["E"]))
+    return sorted(rows, key=lambda r: (r["env"], r["noise"] != "bound", r["bound"] or 0, r["budget"], r["E"]))
 
 
 ROW_KEYS = {"env", "K", "E", "bound", "noise", "budget", "demos", "build_s", "itr_ap", "set"}
 """A row's keys; ``bound`` is the demonstrator's action bound (``build-demos --action-bound``),
-None for the env's own; ``noise`` its noise scale (``--noise-scale``), None for ``bound``. Rows
-saved before either existed read back with None."""
-OPTIONAL_KEYS = {"bound": None, "noise": None}
+None for the env's own; ``noise`` its noise scale (``--noise-scale``; ``bound`` for sets that
+name none). Rows saved before either existed (or with a null noise) read back with None and ``bound``."""
+OPTIONAL_KEYS = {"bound", "noise"}
 
 
 def set_label(path: Path, made: dict) -> str:
@@ -74,10 +74,10 @@ def _saved_rows(path: Path) -> list[dict]:
         rows = load_json(path)
     except (OSError, ValueError) as err:
         raise ReportError(str(err)) from err
-    if not isinstance(rows, list) or not all(isinstance(r, dict) and set(r) | OPTIONAL_KEYS.keys() == ROW_KEYS
+    if not isinstance(rows, list) or not all(isinstance(r, dict) and set(r) | OPTIONAL_KEYS == ROW_KEYS
                                              for r in rows):
         raise ReportError(f"{path}: not a table of sets (a list of rows with {sorted(ROW_KEYS)})")
-    return [{**OPTIONAL_KEYS, **r} for r in rows]
+    return [{**r, "bound": r.get("bound"), "noise": r.get("noise") or "bound"} for r in rows]
 
 
 @functools.lru_cache(maxsize=None)
@@ -89,15 +89,15 @@ def paper_itr(env: str) -> float | None:
 
 def markdown(rows: list[dict]) -> str:
     """The table; the action bound column shows ``--action-bound`` where a build was given one
-    (blank: the env's own bound, 1 on MuJoCo and 0.1 on navigation), the noise column
-    ``--noise-scale`` where it was not ``bound`` (blank: fractions of the bound)."""
+    (blank: the env's own bound, 1 on MuJoCo and 0.1 on navigation), the noise column the
+    build's ``--noise-scale``."""
     lines = ["| env | K default tasks | E episodes each | action bound | noise | budget K x E | demonstrations | "
              "build time | ITR AP | paper's ITR AP | set |", "|---|---:|---:|---:|---|---:|---:|---:|---:|---:|---|"]
     for r in rows:
         paper = paper_itr(r["env"])
         build = "" if r["build_s"] is None else f"{r['build_s'] / 60:.1f} min"
         bound = "" if r["bound"] is None else f"{r['bound']:g}"
-        lines.append(f"| {r['env']} | {r['K']} | {r['E']} | {bound} | {r['noise'] or ''} | {r['budget']} | "
+        lines.append(f"| {r['env']} | {r['K']} | {r['E']} | {bound} | {r['noise']} | {r['budget']} | "
                      f"{r['demos']} | {build} | "
                      f"{r['itr_ap']:.2f} | {'' if paper is None else f'{paper:.2f}'} | {r['set']} |")
     return "\n".join(lines) + "\n"
@@ -118,14 +118,14 @@ def plot(rows: list[dict], base: Path) -> list[Path]:
     for ax, env in zip(axes, envs):
         mine = [r for r in rows if r["env"] == env]
         for key, marker in (("E", "o"), ("K", "s")):  # K varies at fixed E, E varies at fixed K
-            for noise, bound, fixed in sorted({(r["noise"] or "", r["bound"] or 0, r[key]) for r in mine}):
-                points = sorted((r["budget"], r["itr_ap"]) for r in mine
-                                if r[key] == fixed and (r["bound"] or 0) == bound and (r["noise"] or "") == noise)
+            for absolute, bound, fixed in sorted({(r["noise"] == "absolute", r["bound"] or 0, r[key]) for r in mine}):
+                points = sorted((r["budget"], r["itr_ap"]) for r in mine if r[key] == fixed
+                                and (r["bound"] or 0) == bound and (r["noise"] == "absolute") == absolute)
                 if len(points) > 1:
                     ax.plot(*zip(*points), marker=marker,
-                            linestyle="-." if noise else ":" if bound else "-",
+                            linestyle="-." if absolute else ":" if bound else "-",
                             label=f"{key}={fixed}" + (f", bound {bound:g}" if bound else "")
-                            + (f", {noise} noise" if noise else ""))
+                            + (", absolute noise" if absolute else ""))
         ax.scatter([r["budget"] for r in mine], [r["itr_ap"] for r in mine], color="k", s=8, zorder=3)
         if paper_itr(env) is not None:
             ax.axhline(paper_itr(env), color="grey", linestyle="--", label="paper's ITR")
