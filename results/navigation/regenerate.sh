@@ -4,11 +4,15 @@
 # Every dgcrl run here ran the default reading of Algorithm 1 (--curriculum released-code):
 # navigation-v1 and -v2 from their campaigns, navigation-v3 from results/navigation-v3/released-loop;
 # navigation-v3's reference, naive and itr runs (which never consult a curriculum) from its campaign.
+# Runs made before 2026-12-21 ran --noise-scale bound (labelled so); navigation-v1's seed-6 runs of
+# that scale are in results/navigation-v1/noise-bound, its campaign's runs are the default scale's
+# (itr, which has no learner, is the same under both).
 set -euo pipefail
 N=results/navigation
 V3=results/navigation-v3
 RUNS=""
-for d in results/navigation-v1/campaign results/navigation-v2/campaign $V3/campaign/nav3-baselines \
+for d in results/navigation-v1/campaign results/navigation-v1/noise-bound results/navigation-v2/campaign \
+         $V3/campaign/nav3-baselines \
          $V3/campaign/nav3-main/navigation-v3/itr $V3/released-loop/nav3-faithful; do
     if [ -d $d ]; then RUNS="$RUNS $d"; fi   # a campaign with no finished run yet has no folder
 done

@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
-OURS = {"navigation-v1": "results/navigation-v1/campaign/nav1-baselines",
+OURS = {"navigation-v1": "results/navigation-v1/noise-bound/nav1-baselines",
         "navigation-v3": "results/navigation-v3/campaign/nav3-baselines"}
 """Each version's committed reference runs, from the repository's root."""
 ROOT = HERE.parents[1]

@@ -21,8 +21,8 @@ ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
 TASKS = 10
 BOUND_RUNS = {
-    "navigation-v1": {"dgcrl": "results/navigation-v1/campaign/nav1-main/navigation-v1/dgcrl/seed_6",
-                      "reference": "results/navigation-v1/campaign/nav1-baselines/navigation-v1/reference/seed_6"},
+    "navigation-v1": {"dgcrl": "results/navigation-v1/noise-bound/nav1-main/navigation-v1/dgcrl/seed_6",
+                      "reference": "results/navigation-v1/noise-bound/nav1-baselines/navigation-v1/reference/seed_6"},
     "navigation-v3": {"dgcrl": "results/navigation-v3/released-loop/nav3-faithful/navigation-v3/dgcrl/seed_6",
                       "reference": "results/navigation-v3/campaign/nav3-baselines/navigation-v3/reference/seed_6"},
 }
