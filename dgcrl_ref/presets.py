@@ -54,7 +54,8 @@ class EnvPreset:
     delta_h: int
     """Delta_h, rollback step of the guide horizon (table A.1)."""
     exploration_noise: float
-    """Exploration noise sigma, fraction of the action bound (table A.1)."""
+    """Exploration noise sigma (table A.1), read as the run's noise scale says (absolute by default:
+    action units, the released code's; :data:`dgcrl_ref.learner.NOISE_SCALES`)."""
     batch_size: int
     """TD3 minibatch size (released code)."""
     buffer_size: int

@@ -23,8 +23,6 @@ PAPER_SEEDS = (6, 14, 20, 202, 405)
 """The released code's five seeds (the paper reports 5 seeds)."""
 NAVIGATION = ("navigation-v1", "navigation-v2", "navigation-v3")
 MUJOCO = ("hopper", "half-cheetah", "ant")
-VARIANT_OPTIONS = ("reset", "demos", "curriculum", "beta_schedule", "noise_schedule", "noise_scale")
-"""Settings a sweep may vary; each value list makes one variant per value."""
 
 
 @dataclass(frozen=True)
