@@ -116,6 +116,7 @@ def test_shipped_set_starts_with_what_the_code_builds(env, name):
     episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
     first = [d for d in repo if d.task == 0 and d.episode < episodes]
     assert_same(build_initial_repository(env, episodes=episodes, tasks=1, seed=0,
+                                         bound=repo.provenance.get("action_bound"),
                                          noise_scale=set_noise_scale(repo.provenance)), first)
 
 
@@ -137,6 +138,7 @@ def test_shipped_navigation_set_rebuilds_closely_on_any_kernel(env, name):
     episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
     first = [d for d in repo if d.task == 0 and d.episode < episodes]
     rebuilt = list(build_initial_repository(env, episodes=episodes, tasks=1, seed=0,
+                                            bound=repo.provenance.get("action_bound"),
                                             noise_scale=set_noise_scale(repo.provenance)))
     assert [(d.task, d.episode, d.length) for d in rebuilt] == [(d.task, d.episode, d.length) for d in first]
     for x, y in zip(rebuilt, first):
