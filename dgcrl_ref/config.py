@@ -16,7 +16,7 @@ from dgcrl_ref.curriculum import CurriculumConfig
 from dgcrl_ref.envs import HORIZON
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.initial_demos import SHIPPED_SETS, shipped_demos_dir
-from dgcrl_ref.learner import DEFAULT_NOISE_SCALE, TD3Config, action_bound, check_device, noise_unit, with_noise_unit
+from dgcrl_ref.learner import DEFAULT_NOISE_SCALE, TD3Config, action_bound, check_device, noise_unit
 from dgcrl_ref.presets import EVALUATION_TASK_SEED, get_preset
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.td3 import network_memory
@@ -284,12 +284,6 @@ def stored_noise_scale(data: dict) -> str:
 def run_noise_unit(config: RunConfig) -> float:
     """:func:`dgcrl_ref.learner.noise_unit` of the run's scale and env; ValueError as it raises."""
     return noise_unit(config.noise_scale, action_bound(make_env(config.env).action_space))
-
-
-def learner_td3(config: RunConfig) -> TD3Config:
-    """The TD3 hyperparameters the learner is built with: ``config.td3`` with sigma_p and c as
-    fractions of the action bound (:func:`dgcrl_ref.learner.with_noise_unit`)."""
-    return with_noise_unit(config.td3, run_noise_unit(config))
 
 
 def stored_curriculum(data: dict) -> str:

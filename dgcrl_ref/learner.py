@@ -52,7 +52,7 @@ class TD3Config:
     """Polyak rate of the target networks (table A.1)."""
     policy_noise: float = 0.2
     """sigma_p: std of target policy smoothing noise, as a fraction of the action bound (the learner's
-    reading; a run's config holds table A.1's value, which ``config.learner_td3`` converts)."""
+    reading; a run's config holds table A.1's value, :func:`with_noise_unit` converts)."""
     noise_clip: float = 0.5
     """c: smoothing noise is clipped to [-c, c], as a fraction of the action bound."""
     policy_delay: int = 2

@@ -27,14 +27,13 @@ from dgcrl_ref.config import (
     RunConfig,
     RunError,
     curriculum_config,
-    learner_td3,
     load_initial_repository,
     make_env,
 )
 from dgcrl_ref.curriculum import TaskRecord, evaluate_agent, evaluate_on_tasks, learn_task
 from dgcrl_ref.episode_log import EpisodeLog
 from dgcrl_ref.io import load_json, load_npz, save_json, save_npz, unwritable_reason
-from dgcrl_ref.learner import action_bound, make_learner
+from dgcrl_ref.learner import action_bound, make_learner, with_noise_unit
 from dgcrl_ref.presets import get_preset
 from dgcrl_ref.progress import Progress
 from dgcrl_ref.provenance import machine_info, versions
@@ -137,7 +136,8 @@ class _Run:
                 max_action = action_bound(self.env.action_space)
             except ValueError as err:
                 raise RunError(str(err)) from err
-            self.learner = make_learner(config.backend, obs_dim, act_dim, max_action, learner_td3(config),
+            self.learner = make_learner(config.backend, obs_dim, act_dim, max_action,
+                                        with_noise_unit(config.td3, self.curriculum.noise_unit),
                                         np.random.default_rng(learner_seq), device=config.device)
             self.buffer = ReplayBuffer(obs_dim, act_dim, config.buffer_size)
         self.repository = self.demos_sha256 = None

@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from dgcrl_ref import cli, runner
-from dgcrl_ref.config import RunConfig, RunError, curriculum_config, learner_td3, resolve_config
+from dgcrl_ref.config import RunConfig, RunError, curriculum_config, resolve_config
 from dgcrl_ref.initial_demos import build_initial_repository, set_noise_scale
 from dgcrl_ref.io import load_npz
 from dgcrl_ref.learner import noise_unit, with_noise_unit
@@ -35,10 +35,10 @@ def test_absolute_noise_is_action_units(env, bound):
     for e in (0, 50, config.episodes - 1):
         assert curriculum.sigma(e) * bound == pytest.approx(plain_curriculum.sigma(e))
     assert curriculum.sigma_after_task() * bound == pytest.approx(plain_curriculum.sigma_after_task())
-    td3 = learner_td3(config)
+    td3 = with_noise_unit(config.td3, curriculum.noise_unit)  # what the runner builds the learner with
     assert td3.policy_noise * bound == pytest.approx(config.td3.policy_noise)
     assert td3.noise_clip * bound == pytest.approx(config.td3.noise_clip)
-    assert learner_td3(plain) is plain.td3
+    assert with_noise_unit(plain.td3, plain_curriculum.noise_unit) is plain.td3
     if bound == 1.0:
         assert td3 == plain.td3 and curriculum.sigma(0) == plain_curriculum.sigma(0)
 
