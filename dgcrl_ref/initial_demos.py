@@ -22,6 +22,7 @@ import numpy as np
 
 import dgcrl_ref  # noqa: F401  (registers the environments)
 from dgcrl_ref import commandline
+from dgcrl_ref.blas_threads import fixed_blas_threads
 from dgcrl_ref.curriculum import evaluate_on_tasks, reset_learner, training_episode
 from dgcrl_ref.errors import UsageError
 from dgcrl_ref.io import unwritable_reason
@@ -56,6 +57,7 @@ DEFAULT_EPISODES = 10
 """Training episodes per default task: the paper's "short budget" is not given (our choice)."""
 
 
+@fixed_blas_threads
 def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, seed: int = 0,
                              tasks: int | None = None, backend: str = "numpy",
                              progress: Progress | None = None,

@@ -52,6 +52,8 @@ def blas() -> dict[str, str | None]:
     at load time (SkylakeX on AVX-512 CPUs, Haswell on AVX2 ones, or the one named by
     ``OPENBLAS_CORETYPE``), and kernels sum matrix products in different orders, so a product
     can differ in its last bits from one kernel to another (SPEC.md section 3, "Bit for bit").
+    ``threads``: how many threads it may use now (one during a run or a build:
+    :mod:`dgcrl_ref.blas_threads`).
     """
     import numpy  # noqa: F401  (loads the BLAS library, so that threadpoolctl sees it)
     from threadpoolctl import threadpool_info
@@ -59,8 +61,8 @@ def blas() -> dict[str, str | None]:
     for lib in threadpool_info():
         if lib.get("user_api") == "blas":
             return {"library": lib.get("internal_api"), "version": lib.get("version"),
-                    "kernel": lib.get("architecture")}
-    return {"library": None, "version": None, "kernel": None}
+                    "kernel": lib.get("architecture"), "threads": lib.get("num_threads")}
+    return {"library": None, "version": None, "kernel": None, "threads": None}
 
 
 def differing_blas(recorded: dict | None) -> tuple | None:

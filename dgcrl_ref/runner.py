@@ -21,6 +21,7 @@ from pathlib import Path
 import numpy as np
 
 from dgcrl_ref import checkpoint, metrics, released_loop, task_free, trace
+from dgcrl_ref.blas_threads import fixed_blas_threads
 from dgcrl_ref.config import (
     LEARNING_METHODS,
     REPOSITORY_METHODS,
@@ -249,6 +250,7 @@ class _Run:
         return evaluate_on_tasks(self.env, self.act, self.repository, self.tasks)
 
 
+@fixed_blas_threads
 def run(config: RunConfig, run_dir: Path, resume: bool = False, progress: Progress | None = None,
         command: str = "", tensorboard: Path | None = None) -> dict:
     """Run (or continue) one seed of one method; returns the summary written to summary.json.

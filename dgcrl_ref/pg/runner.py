@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from dgcrl_ref import checkpoint, metrics
+from dgcrl_ref.blas_threads import fixed_blas_threads
 from dgcrl_ref.io import load_json, save_bytes, save_json, save_npz
 from dgcrl_ref.pg.config import PGConfig
 from dgcrl_ref.pg.protocol import PRETRAIN
@@ -96,6 +97,7 @@ def pretraining_values(loop: TaskLoop) -> np.ndarray:
     return np.empty(0)
 
 
+@fixed_blas_threads
 def run(config: PGConfig, run_dir: Path, resume: bool = False, progress: Progress | None = None,
         command: str = "") -> dict:
     """Run (or continue) one seed of one policy-gradient method; returns summary.json's contents."""
