@@ -62,6 +62,25 @@ def test_labels(tmp_path, method, config, expected):
     assert labelled(tmp_path, method, **config) == expected
 
 
+@pytest.mark.parametrize("source, expected", [
+    ({}, "etr"),
+    ({"reset": "none"}, "etr [reset=none]"),
+    ({"noise_scale": "bound"}, "etr [noise-scale=bound]"),
+    ({"noise_scale": None}, "etr [noise-scale=bound]"),  # a DGCRL run made before 2026-12-21
+])
+def test_etr_has_the_variant_of_the_dgcrl_run_it_executes(tmp_path, source, expected):
+    """Two etr runs of one seed that execute the repositories of two different DGCRL runs are
+    two rows, not a collision: each carries its DGCRL run's variant (its ``demos``, relative to
+    its own folder, names that run)."""
+    dgcrl = {"env": ENV, "method": "dgcrl", "seed": 6, "config_format": 2, "noise_scale": "absolute", **source}
+    dgcrl = {key: value for key, value in dgcrl.items() if value is not None}
+    (tmp_path / "dgcrl" / "seed_6").mkdir(parents=True)
+    (tmp_path / "dgcrl" / "seed_6" / "config.json").write_text(json.dumps(dgcrl))
+    etr = {"env": ENV, "method": "etr", "seed": 6, "config_format": 2, "noise_scale": "absolute",
+           "demos": "../../dgcrl/seed_6"}
+    assert label("etr", variant_of(tmp_path / "etr" / "seed_6" / "config.json", etr)) == expected
+
+
 def saved(config):
     """A RunConfig as config.json holds it (the runner saves ``to_json()`` as JSON)."""
     return json.loads(json.dumps(config.to_json()))

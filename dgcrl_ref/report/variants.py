@@ -14,20 +14,24 @@ curriculum          curriculum   ``released-code``, or the report's ``--plain-cu
                                  (runs made before 2026-12-19 record ``per-episode``)
 beta_schedule       beta         ``fixed`` for released-code on navigation, else ``paper``
 noise_schedule      noise        ``schedule`` for released-code dgcrl on navigation, else ``constant``
-noise_scale         noise-scale  ``bound`` (runs made before 2026-12-21 name none: ``bound``)
+noise_scale         noise-scale  ``absolute`` (runs made before 2026-12-21 name none: ``bound``)
 demos               demos        null, or the set shipped for the env; else its folder name
 backend             backend      ``numpy``
 td3.dtype           dtype        ``float32`` (:class:`dgcrl_ref.learner.TD3Config`)
 td3.hidden          hidden       400x300 (:class:`dgcrl_ref.learner.TD3Config`)
 ==================  ===========  =======================================================
 
-A method has a variant only in the settings it uses (:data:`dgcrl_ref.config.OPTIONS_BY_METHOD`;
-etr always names the DGCRL run it replays, so its ``demos`` is no variant). The reference varies
+A method has a variant only in the settings it uses (:data:`dgcrl_ref.config.OPTIONS_BY_METHOD`).
+An etr run executes the repository a DGCRL run grew, so it has that run's variant (its
+``--reset``, curriculum, noise scale...): the etr of a ``reset=none`` run is ``etr [reset=none]``.
+Where the DGCRL run is not at hand (moved, or an older layout), etr has no variant. The reference varies
 only in its noise scale: it is the baseline of forward transfer, one run per env, seed and noise
 scale (TD3 under that noise).
 """
 from __future__ import annotations
 
+import json
+import os
 from pathlib import Path
 
 from dgcrl_ref.config import DEFAULTS as RUN_DEFAULTS
@@ -67,8 +71,7 @@ def _used_by(method: str) -> list[str]:
         return ["noise_scale"]
     if method not in OPTIONS_BY_METHOD:
         return list(LABELS)
-    used = OPTIONS_BY_METHOD[method] - ({"demos"} if method == "etr" else set())
-    return [key for key in LABELS if key.removeprefix("td3.") in used]
+    return [key for key in LABELS if key.removeprefix("td3.") in OPTIONS_BY_METHOD[method]]
 
 
 def _raw(config: dict, key: str):
@@ -105,6 +108,9 @@ def variant_of(path: Path, config: dict, plain_curriculum: str = PLAIN_CURRICULU
     """The settings of a run's config.json (at ``path``) that differ from its method's defaults;
     runs of ``plain_curriculum`` carry no curriculum label."""
     method, env = config["method"], config["env"]
+    if method == "etr":
+        source = _etr_source(path, config)
+        return () if source is None else variant_of(*source, plain_curriculum)
     variant = []
     for key in _used_by(method):
         value = _STORED[key](config) if key in _STORED else _raw(config, key)
@@ -115,6 +121,21 @@ def variant_of(path: Path, config: dict, plain_curriculum: str = PLAIN_CURRICULU
         if text is not None and text != default:
             variant.append((key, text))
     return tuple(variant)
+
+
+def _etr_source(path: Path, config: dict) -> tuple[Path, dict] | None:
+    """The config.json path and contents of the DGCRL run whose repository an etr run (config.json
+    at ``path``) executed: its ``demos``, relative to the run's folder; None where it is not at hand."""
+    demos = config.get("demos")
+    if not isinstance(demos, str) or not demos:
+        return None
+    # lexically, as the runner wrote it (os.path.relpath); an absolute demos stays absolute
+    source = Path(os.path.normpath(path.parent / demos)) / "config.json"
+    try:
+        data = json.loads(source.read_text())
+    except (OSError, ValueError):
+        return None
+    return (source, data) if isinstance(data, dict) and data.get("method") == "dgcrl" else None
 
 
 def _default(key: str, method: str, env: str, config: dict) -> str:

@@ -11,9 +11,8 @@ set -euo pipefail
 N=results/navigation
 V3=results/navigation-v3
 RUNS=""
-B1=results/navigation-v1/noise-bound   # its etr is left out: etr has no noise label, so it would
-                                       # collide with the campaign's etr of the same seed
-for d in results/navigation-v1/campaign $B1/nav1-main/navigation-v1/dgcrl $B1/nav1-baselines \
+B1=results/navigation-v1/noise-bound   # its etr carries its dgcrl run's noise-scale=bound label
+for d in results/navigation-v1/campaign $B1/nav1-main $B1/nav1-baselines \
          results/navigation-v2/campaign \
          $V3/campaign/nav3-baselines \
          $V3/campaign/nav3-main/navigation-v3/itr $V3/released-loop/nav3-faithful; do
