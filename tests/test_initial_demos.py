@@ -1,4 +1,6 @@
 """Initial demonstrations: same seed, same repository; the shipped sets are what the code builds."""
+import functools
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -70,6 +72,23 @@ def shipped(env, name="default"):
     return Repository.load(shipped_demos_dir(env, name))
 
 
+@functools.lru_cache(maxsize=None)
+def rebuilt_prefix(env, name) -> tuple:
+    """The first default task of the shipped set ``name`` rebuilt for its first
+    :data:`PREFIX_EPISODES` episodes, with the set's bound and noise scale (built once for the
+    two tests that compare it)."""
+    provenance = shipped(env, name).provenance
+    return tuple(build_initial_repository(env, episodes=min(PREFIX_EPISODES, provenance["episodes"]),
+                                          tasks=1, seed=0, bound=provenance.get("action_bound"),
+                                          noise_scale=set_noise_scale(provenance)))
+
+
+def shipped_prefix(repo) -> list:
+    """The shipped demonstrations :func:`rebuilt_prefix` must reproduce."""
+    episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
+    return [d for d in repo if d.task == 0 and d.episode < episodes]
+
+
 def versions_note(repo) -> str:
     """'' when this process runs the library versions the set was built under, else what differs."""
     differ = differing_versions(repo.provenance["versions"])
@@ -113,11 +132,7 @@ def test_shipped_set_starts_with_what_the_code_builds(env, name):
     if note:
         pytest.skip(f"bit-for-bit rebuild not compared: {note}; "
                     "test_shipped_navigation_set_rebuilds_closely_on_any_kernel checks it there")
-    episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
-    first = [d for d in repo if d.task == 0 and d.episode < episodes]
-    assert_same(build_initial_repository(env, episodes=episodes, tasks=1, seed=0,
-                                         bound=repo.provenance.get("action_bound"),
-                                         noise_scale=set_noise_scale(repo.provenance)), first)
+    assert_same(rebuilt_prefix(env, name), shipped_prefix(repo))
 
 
 KERNEL_ATOL = 1e-6
@@ -135,11 +150,7 @@ def test_shipped_navigation_set_rebuilds_closely_on_any_kernel(env, name):
     note = versions_note(repo)
     if note:
         pytest.skip(f"rebuild not compared: {note}")
-    episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
-    first = [d for d in repo if d.task == 0 and d.episode < episodes]
-    rebuilt = list(build_initial_repository(env, episodes=episodes, tasks=1, seed=0,
-                                            bound=repo.provenance.get("action_bound"),
-                                            noise_scale=set_noise_scale(repo.provenance)))
+    rebuilt, first = rebuilt_prefix(env, name), shipped_prefix(repo)
     assert [(d.task, d.episode, d.length) for d in rebuilt] == [(d.task, d.episode, d.length) for d in first]
     for x, y in zip(rebuilt, first):
         np.testing.assert_allclose(x.actions, y.actions, rtol=0, atol=KERNEL_ATOL)
