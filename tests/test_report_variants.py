@@ -57,6 +57,10 @@ def labelled(tmp_path, method, **config):
     ("dgcrl", {"noise_scale": "absolute"}, "dgcrl"),
     ("reference", {"noise_scale": "bound"}, "reference [noise-scale=bound]"),
     ("itr", {"noise_scale": "bound"}, "itr"),
+    # the policy-gradient baselines vary only in their reward; TD3 settings are none of theirs
+    ("pg-naive", {"noise_scale": None, "curriculum": None}, "pg-naive"),
+    ("maml", {"noise_scale": None, "reward": "authors"}, "maml"),
+    ("llirl", {"noise_scale": None, "reward": "llirl"}, "llirl [reward=llirl]"),
 ])
 def test_labels(tmp_path, method, config, expected):
     assert labelled(tmp_path, method, **config) == expected

@@ -106,8 +106,8 @@ def no_candidate_lines(report: Report) -> list[str]:
     return lines
 
 
-NAIVE_LINE = ("The paper's Naive is a policy-gradient method (LLIRL's code base); our naive is one "
-              "TD3 agent trained through all tasks, the learner of dgcrl.")
+NAIVE_LINE = ("The paper's Naive is a policy-gradient method (LLIRL's code base), which our pg-naive "
+              "reproduces; our naive is one TD3 agent trained through all tasks, the learner of dgcrl.")
 
 
 def paper_lines(report: Report, naive_shown: bool) -> list[str]:

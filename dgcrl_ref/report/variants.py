@@ -16,6 +16,7 @@ beta_schedule       beta         ``fixed`` for released-code on navigation, else
 noise_schedule      noise        ``schedule`` for released-code dgcrl on navigation, else ``constant``
 noise_scale         noise-scale  ``absolute`` (runs made before 2026-12-21 name none: ``bound``)
 demos               demos        null, or the set shipped for the env; else its folder name
+reward              reward       ``authors`` (the policy-gradient baselines' only variant)
 backend             backend      ``numpy``
 td3.dtype           dtype        ``float32`` (:class:`dgcrl_ref.learner.TD3Config`)
 td3.hidden          hidden       400x300 (:class:`dgcrl_ref.learner.TD3Config`)
@@ -39,6 +40,7 @@ from dgcrl_ref.config import OPTIONS_BY_METHOD, schedule_defaults, stored_curric
 from dgcrl_ref.presets import PRESETS
 from dgcrl_ref.initial_demos import shipped_demos_dir
 from dgcrl_ref.learner import TD3Config
+from dgcrl_ref.pg.config import PG_METHODS, PGConfig
 from dgcrl_ref.report.files import ReportError
 
 REFERENCE = "reference"
@@ -48,16 +50,19 @@ PLAIN_CURRICULUM = RUN_DEFAULTS["curriculum"]
 LABELS = {
     "reset": "reset", "demo_fraction": "demos", "curriculum": "curriculum",
     "beta_schedule": "beta", "noise_schedule": "noise", "noise_scale": "noise-scale", "demos": "demos",
-    "backend": "backend",
+    "backend": "backend", "reward": "reward",
     "td3.dtype": "dtype", "td3.hidden": "hidden",
 }
+#: The one setting of the policy-gradient baselines a variant can differ in (their config.json
+#: holds none of the TD3 runs' settings: no demos, noise or curriculum).
+PG_LABELS = ("reward",)
 _TD3 = TD3Config()
 #: The defaults of resolve_config (dgcrl_ref.config.DEFAULTS), as label text; naive's reset is "none".
 DEFAULTS = {
     **{key: RUN_DEFAULTS[key] for key in ("reset", "curriculum", "beta_schedule", "noise_schedule",
                                           "noise_scale", "demos", "backend")},
     "demo_fraction": f"{RUN_DEFAULTS['demo_fraction']:g}", "td3.dtype": _TD3.dtype,
-    "td3.hidden": "x".join(map(str, _TD3.hidden)),
+    "td3.hidden": "x".join(map(str, _TD3.hidden)), "reward": PGConfig.reward,
 }
 #: Settings that describe a whole comparison rather than a study: where every run of an env that
 #: uses one has the same value, it is said once under the table, not in every label.
@@ -69,6 +74,8 @@ Variant = tuple[tuple[str, str], ...]
 def _used_by(method: str) -> list[str]:
     if method == REFERENCE:
         return ["noise_scale"]
+    if method in PG_METHODS:
+        return list(PG_LABELS)
     if method not in OPTIONS_BY_METHOD:
         return list(LABELS)
     return [key for key in LABELS if key.removeprefix("td3.") in OPTIONS_BY_METHOD[method]]

@@ -6,7 +6,8 @@
 # navigation-v3's reference, naive and itr runs (which never consult a curriculum) from its campaign.
 # Runs made before 2026-12-21 ran --noise-scale bound (labelled so); navigation-v1's seed-6 runs of
 # that scale are in results/navigation-v1/noise-bound, its campaign's runs are the default scale's
-# (itr, which has no learner, is the same under both).
+# (itr, which has no learner, is the same under both). The policy-gradient baselines (issue #26)
+# come from results/baselines-navigation.
 set -euo pipefail
 N=results/navigation
 V3=results/navigation-v3
@@ -15,7 +16,8 @@ B1=results/navigation-v1/noise-bound   # its etr carries its dgcrl run's noise-s
 for d in results/navigation-v1/campaign $B1/nav1-main $B1/nav1-baselines \
          results/navigation-v2/campaign \
          $V3/campaign/nav3-baselines \
-         $V3/campaign/nav3-main/navigation-v3/itr $V3/released-loop/nav3-faithful; do
+         $V3/campaign/nav3-main/navigation-v3/itr $V3/released-loop/nav3-faithful \
+         results/baselines-navigation/baselines-navigation; do
     if [ -d $d ]; then RUNS="$RUNS $d"; fi   # a campaign with no finished run yet has no folder
 done
 python -m dgcrl_ref report $RUNS --paper --out $N/table.md   # also table_returns.png/.pdf
