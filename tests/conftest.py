@@ -22,6 +22,20 @@ def _hypothesis_profiles() -> None:
 
 _hypothesis_profiles()
 
+
+def _one_blas_thread() -> None:
+    """One BLAS thread for the whole session, as every run and build has (dgcrl_ref.blas_threads):
+    many tests drive the learner directly, and its products are small, so on a 2-core machine a
+    second thread mostly waits (measured beside two background jobs: 15 training episodes of a
+    64x64 learner took 4.2 s at one thread, 170 s at two). Tests that need another count set it
+    themselves (tests/test_blas_threads.py)."""
+    from threadpoolctl import threadpool_limits
+
+    threadpool_limits(limits=1, user_api="blas")
+
+
+_one_blas_thread()
+
 @pytest.fixture(scope="session")
 def demos(tmp_path_factory):
     """A small initial repository per navigation version (2 default tasks, 2 episodes each)."""
