@@ -78,15 +78,18 @@ def rebuilt_prefix(env, name) -> tuple:
     :data:`PREFIX_EPISODES` episodes, with the set's bound and noise scale (built once for the
     two tests that compare it)."""
     provenance = shipped(env, name).provenance
-    return tuple(build_initial_repository(env, episodes=min(PREFIX_EPISODES, provenance["episodes"]),
-                                          tasks=1, seed=0, bound=provenance.get("action_bound"),
+    return tuple(build_initial_repository(env, episodes=prefix_episodes(provenance), tasks=1, seed=0,
+                                          bound=provenance.get("action_bound"),
                                           noise_scale=set_noise_scale(provenance)))
+
+
+def prefix_episodes(provenance) -> int:
+    return min(PREFIX_EPISODES, provenance["episodes"])
 
 
 def shipped_prefix(repo) -> list:
     """The shipped demonstrations :func:`rebuilt_prefix` must reproduce."""
-    episodes = min(PREFIX_EPISODES, repo.provenance["episodes"])
-    return [d for d in repo if d.task == 0 and d.episode < episodes]
+    return [d for d in repo if d.task == 0 and d.episode < prefix_episodes(repo.provenance)]
 
 
 def versions_note(repo) -> str:

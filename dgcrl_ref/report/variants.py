@@ -31,14 +31,13 @@ scale (TD3 under that noise).
 """
 from __future__ import annotations
 
-import json
-import os
 from pathlib import Path
 
 from dgcrl_ref.config import DEFAULTS as RUN_DEFAULTS
 from dgcrl_ref.config import OPTIONS_BY_METHOD, schedule_defaults, stored_curriculum, stored_noise_scale
 from dgcrl_ref.presets import PRESETS
 from dgcrl_ref.initial_demos import shipped_demos_dir
+from dgcrl_ref.io import load_json
 from dgcrl_ref.learner import TD3Config
 from dgcrl_ref.pg.config import PG_METHODS, PGConfig
 from dgcrl_ref.report.files import ReportError
@@ -76,6 +75,8 @@ def _used_by(method: str) -> list[str]:
         return ["noise_scale"]
     if method in PG_METHODS:
         return list(PG_LABELS)
+    if method == "etr":  # it carries the variant of the DGCRL run it executes (variant_of)
+        return _used_by("dgcrl")
     if method not in OPTIONS_BY_METHOD:
         return list(LABELS)
     return [key for key in LABELS if key.removeprefix("td3.") in OPTIONS_BY_METHOD[method]]
@@ -136,10 +137,9 @@ def _etr_source(path: Path, config: dict) -> tuple[Path, dict] | None:
     demos = config.get("demos")
     if not isinstance(demos, str) or not demos:
         return None
-    # lexically, as the runner wrote it (os.path.relpath); an absolute demos stays absolute
-    source = Path(os.path.normpath(path.parent / demos)) / "config.json"
+    source = (path.parent / demos).resolve() / "config.json"  # as RunConfig.from_json resolves it
     try:
-        data = json.loads(source.read_text())
+        data = load_json(source)
     except (OSError, ValueError):
         return None
     return (source, data) if isinstance(data, dict) and data.get("method") == "dgcrl" else None
