@@ -125,8 +125,9 @@ def test_duplicate_runs(tmp_path, capsys):
 
 
 def test_unit_task_needs_equal_task_counts(tmp_path, capsys):
-    write_run(tmp_path, "navigation-v1", "dgcrl", 6, tasks=4)
-    write_run(tmp_path, "navigation-v1", "dgcrl", 14, tasks=3)
+    """Runs whose config.json names no task count (hand-made) and hold different counts."""
+    write_run(tmp_path, "navigation-v1", "dgcrl", 6, tasks=4, settings={"tasks": None})
+    write_run(tmp_path, "navigation-v1", "dgcrl", 14, tasks=3, settings={"tasks": None})
     err = refused(capsys, tmp_path, "--unit", "task")
     assert "navigation-v1/dgcrl AP: runs have different numbers of tasks; use --unit run" in err
     assert report.main([str(tmp_path), "--reps", "10"]) == 0  # --unit run averages each run

@@ -32,7 +32,8 @@ def test_report_table_on_real_runs(run_root, tmp_path, capsys):
     assert "**" in table  # best value per column in bold
     # Every run shares the session's small networks and demonstration set: said once, and
     # those runs are the env's plain ones, so the comparison table is there.
-    assert "All navigation-v3 runs that take these settings have demos=v3, hidden=16x16." in table
+    assert ("All navigation-v3 runs that take these settings have demos=v3, hidden=16x16, tasks=3, "
+            "episodes=3.") in table
     assert "P(dgcrl > method)" in table and "dgcrl [" not in table
     assert (tmp_path / "table_returns.png").is_file() and (tmp_path / "table_returns.pdf").is_file()
 

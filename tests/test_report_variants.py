@@ -61,6 +61,14 @@ def labelled(tmp_path, method, **config):
     ("pg-naive", {"noise_scale": None, "curriculum": None}, "pg-naive"),
     ("maml", {"noise_scale": None, "reward": "authors"}, "maml"),
     ("llirl", {"noise_scale": None, "reward": "llirl"}, "llirl [reward=llirl]"),
+    # the protocol: a short run is a variant of every method, the paper's is none
+    ("dgcrl", {"tasks": 50, "episodes": 100}, "dgcrl"),
+    ("dgcrl", {"tasks": 3, "episodes": 10, "reset": "actor"}, "dgcrl [reset=actor, tasks=3, episodes=10]"),
+    ("itr", {"episodes": 4}, "itr [episodes=4]"),
+    ("reference", {"tasks": 3, "td3": {"hidden": [8]}}, "reference [tasks=3]"),
+    ("pg-naive", {"tasks": 50, "iterations": 100, "hidden": [200, 200]}, "pg-naive"),
+    ("robust", {"hidden": [64, 64], "iterations": 5}, "robust [hidden=64x64, iterations=5]"),
+    ("adaptive", {"hidden": [200, 200], "episodes": 3}, "adaptive"),  # no episodes: iterations
 ])
 def test_labels(tmp_path, method, config, expected):
     assert labelled(tmp_path, method, **config) == expected
@@ -71,6 +79,7 @@ def test_labels(tmp_path, method, config, expected):
     ({"reset": "none"}, "etr [reset=none]"),
     ({"noise_scale": "bound"}, "etr [noise-scale=bound]"),
     ({"noise_scale": None}, "etr [noise-scale=bound]"),  # a DGCRL run made before 2026-12-21
+    ({"episodes": 10, "reset": "none"}, "etr [reset=none]"),  # etr's own protocol: the paper's
 ])
 def test_etr_has_the_variant_of_the_dgcrl_run_it_executes(tmp_path, source, expected):
     """Two etr runs of one seed that execute the repositories of two different DGCRL runs are
@@ -211,7 +220,25 @@ def test_two_references_of_one_seed(tmp_path, capsys):
     assert report.main([str(tmp_path)]) == 2
     err = capsys.readouterr().err
     assert "two reference runs of env=navigation-v1 seed=6: " in err
-    assert "one reference per env, seed and noise scale; references have no other variants" in err
+    assert "one reference per env, seed, noise scale, tasks and episodes; references have no other variants" in err
+
+
+def test_runs_of_two_protocols_are_two_rows_each_with_its_own_reference(tmp_path, capsys):
+    """A short run (another task or episode count) is never averaged with the others, and its
+    forward transfer is against the reference of its own protocol."""
+    short = {"tasks": 3}
+    write_run(tmp_path, ENV, "dgcrl", 6)
+    write_run(tmp_path, ENV, "dgcrl", 14, tasks=3, settings=short)
+    write_run(tmp_path, ENV, "reference", 6)
+    write_run(tmp_path, ENV, "reference", 14, tasks=3, settings=short)
+    runs = report.load_runs([tmp_path])
+    assert sorted(run.label for run in runs) == [  # the fixtures' runs have 4 tasks
+        "dgcrl [tasks=3]", "dgcrl [tasks=4]", "reference [tasks=3]", "reference [tasks=4]"]
+    ft = report.forward_transfer_by_run(runs)
+    assert sorted(key[2:] for key in ft) == [((("tasks", "3"),), 14), ((("tasks", "4"),), 6)]
+    assert report.main([str(tmp_path)]) == 0
+    out = capsys.readouterr().out
+    assert "| navigation-v1 | dgcrl [tasks=3] | 1 |" in out and "| navigation-v1 | dgcrl [tasks=4] | 1 |" in out
 
 
 def test_each_noise_scale_has_its_own_reference(tmp_path):

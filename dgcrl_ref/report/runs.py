@@ -162,8 +162,8 @@ def _duplicate(run: Run, other: Path) -> ReportError:
     if run.method == REFERENCE:
         return ReportError(
             f"two reference runs of env={run.env} seed={run.seed}{'' if not run.variant else ' ' + run.label}: "
-            f"{other}, {run.path} (forward transfer takes one reference per env, seed and noise scale; "
-            "references have no other variants)")
+            f"{other}, {run.path} (forward transfer takes one reference per env, seed, noise scale, tasks "
+            "and episodes; references have no other variants)")
     return ReportError(f"two runs of env={run.env} method={run.label} seed={run.seed}: "
                        f"{other}, {run.path}")
 

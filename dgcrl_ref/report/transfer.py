@@ -32,18 +32,19 @@ _READINGS = {"shared": ("largest-area", True), "own": ("largest-area", False),
              "peak-return": ("peak-return", False)}
 
 
-def _references(runs: list[Run]) -> dict[tuple[str, int, str | None], Run]:
-    return {(r.env, r.seed, r.setting(NOISE_SCALE)): r for r in runs if r.method == REFERENCE}
+def _key(run: Run) -> tuple[str, int, str | None, int, int]:
+    """What a run and its reference share: env, seed, noise scale, tasks and episodes."""
+    return run.env, run.seed, run.setting(NOISE_SCALE), run.tasks, run.curves.shape[1]
+
+
+def _references(runs: list[Run]) -> dict[tuple[str, int, str | None, int, int], Run]:
+    return {_key(r): r for r in runs if r.method == REFERENCE}
 
 
 def _reference_of(run: Run, references: dict) -> Run | None:
     """The reference run of ``run``'s env, seed and noise scale (the default's for a method
     without a learner) started for the same tasks and episodes."""
-    ref = references.get((run.env, run.seed, run.setting(NOISE_SCALE)))
-    if run.method == REFERENCE or ref is None:
-        return None
-    same = ref.tasks == run.tasks and ref.curves.shape[1] == run.curves.shape[1]
-    return ref if same else None
+    return None if run.method == REFERENCE else references.get(_key(run))
 
 
 def forward_transfer_by_run(runs: list[Run], ceiling: str = "shared") -> dict[tuple, np.ndarray]:
