@@ -1,0 +1,38 @@
+"""The campaign scripts under results/ (what a later session runs to resume a reproduction):
+every sweep they start is a valid sweep, checked with ``--dry-run`` (which lists the points and
+runs none)."""
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+ROOT = Path(__file__).resolve().parents[1]
+SCRIPTS = sorted(ROOT.glob("results/*/campaign.sh"))
+
+
+def test_there_are_campaign_scripts():
+    assert {p.parent.name for p in SCRIPTS} >= {"navigation-v1", "navigation-v2", "navigation-v3", "hopper"}
+
+
+def sweeps_started(script: Path) -> int:
+    """How many sweep commands ``script`` runs, counting those of a script it hands over to."""
+    text = "\n".join(line for line in script.read_text().splitlines() if not line.lstrip().startswith("#"))
+    handed = [part.split('"')[0] for part in text.split('$(dirname "$0")/')[1:]]
+    return text.count("-m dgcrl_ref sweep") + sum(sweeps_started((script.parent / h).resolve()) for h in handed)
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.name)
+def test_every_sweep_of_a_campaign_is_valid(script, tmp_path):
+    shim = tmp_path / "bin"
+    shim.mkdir()
+    (shim / "python").write_text(f'#!/bin/sh\nexec "{sys.executable}" "$@" --dry-run\n')
+    (shim / "python").chmod(0o755)
+    env = {**os.environ, "PATH": f"{shim}{os.pathsep}{os.environ['PATH']}", "SWEEPS": str(tmp_path / "sweeps")}
+    done = subprocess.run(["bash", str(script)], cwd=ROOT, env=env, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0 and not done.stderr.strip(), done.stderr
+    # a dry run ends with "N points, about X core-hours": one line per sweep that was valid
+    assert done.stdout.count(" core-hours (one BLAS thread each") == sweeps_started(script) >= 2, done.stdout
+    assert not list((tmp_path / "sweeps").rglob("config.json"))  # nothing ran
