@@ -481,10 +481,13 @@ def test_the_report_of_a_partly_finished_sweep_lists_what_is_missing(local_sweep
     shutil.rmtree(partial / "navigation-v3" / "naive" / "seed_14")  # a point not started yet
     assert report.main([str(partial), "--reps", "20"]) == 0
     out = capsys.readouterr().out
-    assert f"Sweep {partial}: 1 of 10 points have no run here yet: navigation-v3/naive/seed_14" in out
+    assert f"Sweep {partial}: 1 of 10 points have no run here yet: navigation-v3/naive seed 14 (not here)." in out
     # --seeds: only the points of those seeds count
     assert report.main([str(partial), "--reps", "20", "--seeds", "6"]) == 0
     assert "have no run here yet" not in capsys.readouterr().out
+    shutil.rmtree(partial / "navigation-v3" / "naive" / "seed_6")  # the seeds of one row, listed once
+    assert report.main([str(partial), "--reps", "20"]) == 0
+    assert "2 of 10 points have no run here yet: navigation-v3/naive seeds 6, 14 (not here)." in capsys.readouterr().out
 
 
 @pytest.mark.parametrize("argv,set_name", [
