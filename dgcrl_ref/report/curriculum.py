@@ -31,7 +31,9 @@ from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.report.files import ReportError, arrays_of, read
 from dgcrl_ref.report.output import bundle_parser, save_figure, write_bundle
 from dgcrl_ref.report.plots import line_name, plot_panel
-from dgcrl_ref.report.runs import Run, find_run_dirs, load_run, of_seeds
+from dgcrl_ref.report.captions import context_lines
+from dgcrl_ref.report.runs import Run, load_runs
+from dgcrl_ref.report.variants import variant_text
 from dgcrl_ref.report.unfinished import checkpoint_folder
 from dgcrl_ref.report.variants import PLAIN_CURRICULUM
 from dgcrl_ref.repository import Repository
@@ -118,8 +120,9 @@ def load_traced(run: Run) -> Traced:
 def load_traced_runs(paths, seeds: tuple[int, ...] = (),
                      plain_curriculum: str = PLAIN_CURRICULUM) -> list[Traced]:
     """Every dgcrl run at or below ``paths`` (of ``seeds``, when given), those of
-    ``plain_curriculum`` unlabelled; ReportError when there is none."""
-    runs = of_seeds([load_run(p, plain_curriculum) for p in find_run_dirs(paths)], seeds, paths)
+    ``plain_curriculum`` unlabelled, labelled as the report's tables label them (settings every
+    run of an env shares are its context); ReportError when there is none."""
+    runs = load_runs(paths, seeds, plain_curriculum)
     traced = [load_traced(run) for run in runs if run.method == GUIDED_METHOD]
     if not traced:
         raise ReportError(f"no {GUIDED_METHOD} runs under {', '.join(map(str, paths))}")
@@ -202,6 +205,9 @@ def markdown(traced: list[Traced]) -> str:
             lines += [f"| {r['task']} | {r['p_final']:.2f} | [{r['p_final_range'][0]:.2f}, "
                       f"{r['p_final_range'][1]:.2f}] | {r['guide_return']:.2f} | "
                       f"{r['last_horizon']:.1f} | {_count(r['added'])} |" for r in rows]
+    shared = {t.run.env: variant_text(t.run.context) for t in traced if t.run.context}
+    if shared:
+        lines += ["", *context_lines(shared)]
     return "\n".join(lines) + "\n"
 
 
