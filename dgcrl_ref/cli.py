@@ -80,6 +80,10 @@ def run_parser() -> ArgumentParser:
                         "paper (Algorithm 1 with the text's beta: one test r > beta r_thr, h "
                         "from H, the guide fixed per task; add --beta one for the printed "
                         f"r > r_thr); default {DEFAULTS['curriculum']}; SPEC.md section 3")
+    p.add_argument("--no-navigation-gate", dest="navigation_gate", action="store_false", default=None,
+                   help="guide every navigation task: the released code's loop without its gate "
+                        "(a task whose best demonstration returns -25 or less otherwise trains "
+                        "plain TD3); a diagnostic, --curriculum released-code only; SPEC.md section 3")
     p.add_argument("--noise", dest="noise_schedule", choices=NOISE_SCHEDULES,
                    help="exploration noise: constant (table A.1) or schedule (0.08 - 0.07 e/E, "
                         "released navigation code); default schedule for the released code's "
@@ -110,7 +114,7 @@ def run_parser() -> ArgumentParser:
 
 
 TD3_ONLY = ("episodes", "reset", "demos", "beta_schedule", "curriculum", "noise_schedule", "noise_scale", "backend",
-            "device", "dtype", "tensorboard")
+            "device", "dtype", "tensorboard", "navigation_gate")
 """Options of the TD3 methods that a policy-gradient method does not take."""
 
 
@@ -141,7 +145,7 @@ def _configs(args) -> list[RunConfig]:
         "tasks": args.tasks, "episodes": args.episodes, "reset": args.reset,
         "beta_schedule": args.beta_schedule, "noise_schedule": args.noise_schedule,
         "curriculum": args.curriculum, "noise_scale": args.noise_scale,
-        "backend": args.backend, "device": args.device, "dtype": args.dtype,
+        "navigation_gate": args.navigation_gate, "backend": args.backend, "device": args.device, "dtype": args.dtype,
         "hidden": tuple(args.hidden) if args.hidden else None,
     }
     if args.quick:

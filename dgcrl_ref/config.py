@@ -30,7 +30,7 @@ REPOSITORY_METHODS = ("dgcrl", "itr", "etr")
 
 _LEARNER_KEYS = {"backend", "device", "dtype", "hidden", "layer_norm", "batch_size", "buffer_size",
                  "noise_schedule", "exploration_noise", "noise_scale"}
-_GUIDE_KEYS = {"reset", "beta_schedule", "delta_h", "curriculum"}
+_GUIDE_KEYS = {"reset", "beta_schedule", "delta_h", "curriculum", "navigation_gate"}
 OPTIONS_BY_METHOD = {
     "dgcrl": _LEARNER_KEYS | _GUIDE_KEYS | {"demos", "demo_fraction"},
     "naive": _LEARNER_KEYS,
@@ -46,13 +46,14 @@ _WHAT_IT_DOES = {
     "etr": "executes a DGCRL-grown repository in full, with no learner",
 }
 FLAGS = {"beta_schedule": "--beta", "noise_schedule": "--noise", "demo_fraction": "--demos (a fraction)",
+         "navigation_gate": "--no-navigation-gate",
          "demos": "--demos", "batch_size": "batch_size", "buffer_size": "buffer_size",
          "delta_h": "delta_h", "exploration_noise": "exploration_noise", "layer_norm": "layer_norm"}
 """How the error messages name a setting (the CLI flag where there is one)."""
 
 DEFAULTS = {"tasks": 50, "reset": "both", "beta_schedule": "paper", "noise_schedule": "constant",
             "demos": None, "demo_fraction": 1.0, "backend": "numpy", "device": "cpu",
-            "curriculum": "released-code", "noise_scale": DEFAULT_NOISE_SCALE}
+            "curriculum": "released-code", "noise_scale": DEFAULT_NOISE_SCALE, "navigation_gate": True}
 """Every setting's default that does not depend on the environment (those come from
 :mod:`dgcrl_ref.presets`, table A.1): N = 50 tasks (the paper's section 5), reset both (its
 section 4), beta and noise as SPEC.md section 3 states, the NumPy backend on the CPU."""
@@ -116,6 +117,11 @@ class RunConfig:
     default since 2026-12-21: table A.1 gives no unit, so the code's reading is the paper's), or
     "bound", fractions of the action bound (:data:`dgcrl_ref.learner.NOISE_SCALES`; SPEC.md,
     deviations). Configurations saved before it existed ran "bound" (:data:`LEGACY_NOISE_SCALE`)."""
+    navigation_gate: bool = True
+    """The released code's navigation gate (DG_train.py, navigation block: a task whose r_thr is not
+    above -25 trains plain TD3, unguided; :data:`dgcrl_ref.released_loop.NAVIGATION_GATE`). False
+    (``--no-navigation-gate``) guides every task: a diagnostic of what the gate costs, for the
+    released code's loop on navigation only. Configurations saved before it existed ran the gate."""
 
     def to_json(self, run_dir: Path | None = None) -> dict:
         """The fields as JSON; with ``run_dir``, a ``demos`` directory is written relative to
@@ -236,6 +242,10 @@ def validate(config: RunConfig) -> None:
         curriculum_config(config)
     except ValueError as err:
         raise RunError(str(err)) from err
+    if not config.navigation_gate and (config.curriculum != "released-code"
+                                       or get_preset(config.env).family != "navigation"):
+        raise RunError("--no-navigation-gate applies to the released code's loop (--curriculum "
+                       "released-code) on navigation, the only loop with a gate")
     env = make_env(config.env)
     _check_memory(config, env)
     if config.method in REPOSITORY_METHODS:
@@ -251,7 +261,7 @@ def curriculum_config(config: RunConfig) -> CurriculumConfig:
         exploration_noise=config.exploration_noise, noise_schedule=config.noise_schedule,
         beta_schedule=config.beta_schedule, reset=config.reset,
         use_demonstrations=config.method == "dgcrl", curriculum=config.curriculum,
-        branch=get_preset(config.env).family)
+        branch=get_preset(config.env).family, navigation_gate=config.navigation_gate)
 
 
 def schedule_defaults(env: str, method: str, curriculum: str) -> dict[str, str]:

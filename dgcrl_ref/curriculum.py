@@ -69,6 +69,9 @@ class CurriculumConfig:
     branch: str = "navigation"
     """Which branch of the released code's loop runs (``released-code`` only): "navigation"
     (DGTD3.py ``js_train_navi``) or "locomotion" (``js_train``), from the env's preset."""
+    navigation_gate: bool = True
+    """Whether the released code's loop trains a navigation task whose r_thr is not above -25 with
+    plain TD3 (``released-code`` on navigation only; :data:`dgcrl_ref.released_loop.NAVIGATION_GATE`)."""
     noise_unit: float = 1.0
     """The factor that turns the noise values above into fractions of the action bound: 1 when
     they are fractions already (``--noise-scale bound``), 1 / max_action when they are absolute

@@ -78,7 +78,7 @@ def learn_task(i: int, env, eval_env, learner, buffer, repository: Repository,
     reset_learner(learner, buffer, config.reset)                      # (reset strategy)
     selection = repository.select(env, learner.act)                  # 3-4: guide and r_thr
     r_thr = selection.threshold
-    if config.branch == "navigation" and not r_thr > NAVIGATION_GATE:
+    if config.branch == "navigation" and config.navigation_gate and not r_thr > NAVIGATION_GATE:
         return _plain_td3_task(env, eval_env, learner, buffer, config, rng, r_thr, on_episode,
                                guided_before)
     actions = repository[selection.index].actions

@@ -6,6 +6,9 @@ counter, a guide pointer, a demo record whose horizon the loop edits) and compar
 loop bit for bit on random tasks; and hand-worked single tests for each rule.
 """
 import gymnasium as gym
+import json
+from pathlib import Path
+
 import numpy as np
 import pytest
 from fakes import LinearLearner, make_point_env
@@ -275,6 +278,32 @@ def test_navigation_tasks_below_the_gate_train_without_a_guide():
     record = released_loop.learn_task(0, env, eval_env, LinearLearner(2, 2, 1.0), ReplayBuffer(2, 2, 100),
                                       repo, config, np.random.default_rng(0))
     assert np.all(record.trace["guide_index"] >= 0)
+    # --no-navigation-gate: the navigation branch guides it too.
+    config = CurriculumConfig(episodes=3, delta_h=3, batch_size=8, exploration_noise=0.1,
+                              curriculum="released-code", branch="navigation", navigation_gate=False)
+    record = released_loop.learn_task(0, env, eval_env, LinearLearner(2, 2, 1.0), ReplayBuffer(2, 2, 100),
+                                      repo, config, np.random.default_rng(0))
+    assert record.initial_threshold <= released_loop.NAVIGATION_GATE
+    assert np.all(record.trace["guide_index"] >= 0) and np.all(record.horizons > 0)
+
+
+def test_the_gate_is_an_option_of_the_released_loop_on_navigation_only():
+    from dgcrl_ref.config import RunConfig, RunError, resolve_config
+    from dgcrl_ref.report.variants import label, variant_of
+
+    config = resolve_config("navigation-v1", "dgcrl", 6, navigation_gate=False)
+    assert config.navigation_gate is False and config.to_json()["navigation_gate"] is False
+    assert RunConfig.from_json(config.to_json()) == config
+    saved = json.loads(json.dumps(config.to_json()))  # as config.json holds it
+    assert label("dgcrl", variant_of(Path("config.json"), saved)) == "dgcrl [navigation-gate=off]"
+    plain = json.loads(json.dumps(resolve_config("navigation-v1").to_json()))
+    assert label("dgcrl", variant_of(Path("config.json"), plain)) == "dgcrl"
+    legacy = {k: v for k, v in resolve_config("navigation-v1").to_json().items() if k != "navigation_gate"}
+    assert RunConfig.from_json(legacy).navigation_gate is True  # runs made before the option had the gate
+    with pytest.raises(RunError, match="--no-navigation-gate applies to the released code's loop"):
+        resolve_config("navigation-v1", "dgcrl", 6, navigation_gate=False, curriculum="per-episode")
+    with pytest.raises(RunError, match="--no-navigation-gate does not apply to --method reference"):
+        resolve_config("navigation-v1", "reference", 6, navigation_gate=False)
 
 
 class NoiseRecorder(LinearLearner):

@@ -12,6 +12,8 @@ reset               reset        ``both`` (naive: ``none``)
 demo_fraction       demos        1.0 (the whole initial repository)
 curriculum          curriculum   ``released-code``, or the report's ``--plain-curriculum``
                                  (runs made before 2026-12-19 record ``per-episode``)
+navigation_gate     navigation-  ``on`` (the released code's gate; ``off``:
+                    gate         ``--no-navigation-gate``)
 beta_schedule       beta         ``fixed`` for released-code on navigation, else ``paper``
 noise_schedule      noise        ``schedule`` for released-code dgcrl on navigation, else ``constant``
 noise_scale         noise-scale  ``absolute`` (runs made before 2026-12-21 name none: ``bound``)
@@ -59,7 +61,7 @@ REFERENCE = "reference"
 PLAIN_CURRICULUM = RUN_DEFAULTS["curriculum"]
 #: config.json key -> the name a label gives it (the run command's flag), in label order.
 LABELS = {
-    "reset": "reset", "demo_fraction": "demos", "curriculum": "curriculum",
+    "reset": "reset", "demo_fraction": "demos", "curriculum": "curriculum", "navigation_gate": "navigation-gate",
     "beta_schedule": "beta", "noise_schedule": "noise", "noise_scale": "noise-scale", "demos": "demos",
     "backend": "backend", "reward": "reward",
     "td3.dtype": "dtype", "td3.hidden": "hidden", "hidden": "hidden",
@@ -77,7 +79,7 @@ DEFAULTS = {
                                           "noise_scale", "demos", "backend")},
     "demo_fraction": f"{RUN_DEFAULTS['demo_fraction']:g}", "td3.dtype": _TD3.dtype,
     "td3.hidden": "x".join(map(str, _TD3.hidden)), "reward": PGConfig.reward,
-    "tasks": str(RUN_DEFAULTS["tasks"]),
+    "tasks": str(RUN_DEFAULTS["tasks"]), "navigation_gate": "on",
 }
 #: Settings that describe a whole comparison rather than a study: where every run of an env that
 #: uses one has the same value, it is said once under the table, not in every label.
@@ -113,6 +115,10 @@ def _text(path: Path, env: str, key: str, value) -> str | None:
                 or not all(isinstance(h, int) and not isinstance(h, bool) and h > 0 for h in value)):
             raise ReportError(f"{path}: {key} must be a list of positive integers, got {value!r}")
         return "x".join(map(str, value))
+    if key == "navigation_gate":
+        if not isinstance(value, bool):
+            raise ReportError(f"{path}: navigation_gate must be true or false, got {value!r}")
+        return "on" if value else "off"
     if key in ("tasks", "episodes", "iterations"):
         if isinstance(value, bool) or not isinstance(value, int) or value < 1:
             raise ReportError(f"{path}: {key} must be a positive integer, got {value!r}")
