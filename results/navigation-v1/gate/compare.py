@@ -1,0 +1,61 @@
+"""python results/navigation-v1/gate/compare.py > results/navigation-v1/gate/compare.md: what the
+released code's navigation gate costs on navigation-v1, seed 6, the paper-level set, the default
+noise scale, the first 10 tasks of the sequence (10-task runs; a run's first k tasks do not depend
+on how many follow, and p_i(T) here is after task 10).
+
+Runs compared: the released code's loop as the code runs it (the gate: a task whose best initial
+demonstration returns -25 or less trains plain TD3, unguided), the same loop with every task guided
+(``--no-navigation-gate``), the per-episode reading (no gate: every task guided), and TD3 from scratch
+on each task (the reference). Per run: AP over the 10 tasks (mean p_i(T)), the mean p_i(i Delta),
+forgetting (their difference), the tasks guided, the rollouts added to the repository, the mean
+learning curve, the mean FT_i against the reference (the ``own`` ceiling) and the wall time.
+"""
+import json
+from pathlib import Path
+
+import numpy as np
+
+from dgcrl_ref import metrics
+
+ROOT = Path(__file__).resolve().parents[3]
+HERE = Path(__file__).resolve().parent
+RUNS = {
+    "released code's loop (the gate)": ROOT / "results/noise-scale/absolute-10/navigation-v1/dgcrl/seed_6",
+    "released code's loop, --no-navigation-gate": HERE / "gate-off-10/seed_6",
+    "per-episode reading (no gate)": HERE / "per-episode-10/seed_6",
+    "reference (TD3 from scratch per task)": ROOT / "results/noise-scale/absolute-10/navigation-v1/reference/seed_6",
+}
+
+
+def load(run_dir: Path) -> dict:
+    with np.load(run_dir / "results.npz") as data:
+        arrays = {key: data[key] for key in data.files}
+    return {**arrays, "wall": json.loads((run_dir / "summary.json").read_text())["wall_time_s"]}
+
+
+def main() -> None:
+    runs = {name: load(path) for name, path in RUNS.items()}
+    reference = runs["reference (TD3 from scratch per task)"]["learning_curves"]
+    print("| navigation-v1, seed 6, tasks 1-10 | AP (mean p_i(T)) | mean p_i(i Delta) | forgetting "
+          "| tasks guided | rollouts added | mean curve | mean FT_i (own ceiling) | wall (s) |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for name, run in runs.items():
+        curves, guided = run["learning_curves"], None
+        if "guide_index" in run:
+            guided = int(np.sum(np.any(run["guide_index"] >= 0, axis=1)))
+        added = int(run["additions"].sum()) if "additions" in run else None
+        is_reference = curves is reference
+        transfer = "" if is_reference else f"{np.mean(ft(curves, reference)):.2f}"
+        print(f"| {name} | {run['p_final'].mean():.2f} | {run['p_end_of_task'].mean():.2f} | "
+              f"{(run['p_end_of_task'] - run['p_final']).mean():.2f} | "
+              f"{'' if guided is None else f'{guided} / {len(curves)}'} | {'' if added is None else added} | "
+              f"{curves.mean():.1f} | {transfer} | {run['wall']:.0f} |")
+
+
+def ft(mine: np.ndarray, reference: np.ndarray) -> np.ndarray:
+    offset = metrics.auc_offset(mine, reference)
+    return metrics.forward_transfer_per_task(mine, reference, offset, "largest-area")
+
+
+if __name__ == "__main__":
+    main()
