@@ -81,6 +81,20 @@ def test_each_swept_noise_scale_gets_its_reference():
     assert resolve_config(reference.env, "reference", 6, **reference.settings(Path("."))).noise_scale == "absolute"
 
 
+def test_the_navigation_gate_is_swept_on_or_off():
+    """--navigation-gate off sets every dgcrl point (not the reference, which has no curriculum);
+    on off makes two variants."""
+    args = sweep_cli._parser().parse_args(["--envs", "navigation-v1", "--methods", "dgcrl", "reference",
+                                           "--navigation-gate", "off", "--out", "x"])
+    points = [p for grid in sweep_cli.grids(args) for p in expand(grid)]
+    configs = {p.method: resolve_config(p.env, p.method, 6, **p.settings(Path("."))) for p in points}
+    assert configs["dgcrl"].navigation_gate is False and configs["reference"].navigation_gate is True
+    args = sweep_cli._parser().parse_args(["--envs", "navigation-v1", "--navigation-gate", "on", "off",
+                                           "--no-reference", "--out", "x"])
+    points = [p for grid in sweep_cli.grids(args) for p in expand(grid)]
+    assert [p.label for p in points] == ["dgcrl+navigation_gate=False", "dgcrl+navigation_gate=True"]
+
+
 def test_local_sweep_equals_the_runs_made_one_by_one(local_sweep, demos, tmp_path):
     index = SweepIndex.load(local_sweep)
     assert set(index.status.values()) == {"done"} and len(index.points) == 10

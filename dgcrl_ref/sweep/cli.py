@@ -1,7 +1,7 @@
 """``python -m dgcrl_ref sweep``: many runs, in parallel on this machine or on a Ray cluster.
 
     python -m dgcrl_ref sweep [CAMPAIGN ...] [--envs ...] [--methods ...] [--seeds ...]
-        [--reset ...] [--demos ...] [--curriculum ...] [--beta ...] [--noise ...]
+        [--reset ...] [--demos ...] [--curriculum ...] [--navigation-gate on|off ...] [--beta ...] [--noise ...]
         [--tasks N] [--episodes E] [--hidden ...] [--backend B] [--device D]
         --out DIR [--jobs N] [--engine local|ray] [--address ADDR] [--dry-run] [--retry-failed]
         [--max-failures N] [--timeout SECONDS]
@@ -41,8 +41,11 @@ from dgcrl_ref.sweep.points import CAMPAIGNS, Grid, Point, check, expand
 
 PROG = "python -m dgcrl_ref sweep"
 VARIANT_FLAGS = {"reset": "reset", "demos": "demos", "curriculum": "curriculum",
+                 "navigation_gate": "navigation_gate",
                  "beta": "beta_schedule", "noise": "noise_schedule", "noise_scale": "noise_scale"}
 """Sweep flag -> the setting whose values it sweeps."""
+GATE = {"on": True, "off": False}
+"""``--navigation-gate`` values -> the setting (``off`` is the run command's ``--no-navigation-gate``)."""
 
 
 def _count(text: str) -> int:
@@ -70,6 +73,10 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--reset", nargs="+", choices=RESETS, help="dgcrl reset strategies to sweep")
     p.add_argument("--demos", nargs="+", type=commandline.fraction_or_path, help="initial sets to sweep: fractions or directories")
     p.add_argument("--curriculum", nargs="+", choices=CURRICULA, help="readings of Algorithm 1 to sweep")
+    p.add_argument("--navigation-gate", nargs="+", choices=list(GATE),
+                   help="dgcrl under the released code's loop on navigation: with its gate (on, the "
+                        "default) or every task guided (off, a diagnostic; the run command's "
+                        "--no-navigation-gate)")
     p.add_argument("--beta", nargs="+", choices=BETA_SCHEDULES, help="rollback schedules to sweep")
     p.add_argument("--noise", nargs="+", choices=NOISE_SCHEDULES, help="exploration noise schedules to sweep")
     p.add_argument("--noise-scale", nargs="+", choices=NOISE_SCALES,
@@ -119,8 +126,8 @@ def grids(args) -> list[Grid]:
     unknown = [name for name in args.campaigns if name not in CAMPAIGNS]
     if unknown:
         raise RunError(f"unknown campaign {unknown[0]!r}; choose from {', '.join(CAMPAIGNS)}")
-    swept = {VARIANT_FLAGS[flag]: tuple(getattr(args, flag)) for flag in VARIANT_FLAGS
-             if getattr(args, flag)}
+    swept = {VARIANT_FLAGS[flag]: tuple(GATE[v] if flag == "navigation_gate" else v for v in getattr(args, flag))
+             for flag in VARIANT_FLAGS if getattr(args, flag)}
     # One value is a setting of every point that takes it; several make one variant each.
     variants = {k: v for k, v in swept.items() if len(v) > 1}
     common = {**_common(args), **{k: v[0] for k, v in swept.items() if len(v) == 1}}
