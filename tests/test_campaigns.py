@@ -9,7 +9,7 @@ from pathlib import Path
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPTS = sorted(ROOT.glob("results/*/campaign.sh"))
+SCRIPTS = sorted(ROOT.glob("results/**/campaign.sh"))
 
 
 def test_there_are_campaign_scripts():
@@ -23,7 +23,7 @@ def sweeps_started(script: Path) -> int:
     return text.count("-m dgcrl_ref sweep") + sum(sweeps_started((script.parent / h).resolve()) for h in handed)
 
 
-@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.name)
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.relative_to(ROOT / "results").as_posix())
 def test_every_sweep_of_a_campaign_is_valid(script, tmp_path):
     shim = tmp_path / "bin"
     shim.mkdir()
@@ -34,5 +34,5 @@ def test_every_sweep_of_a_campaign_is_valid(script, tmp_path):
                           timeout=300)
     assert done.returncode == 0 and not done.stderr.strip(), done.stderr
     # a dry run ends with "N points, about X core-hours": one line per sweep that was valid
-    assert done.stdout.count(" core-hours (one BLAS thread each") == sweeps_started(script) >= 2, done.stdout
+    assert done.stdout.count(" core-hours (one BLAS thread each") == sweeps_started(script) >= 1, done.stdout
     assert not list((tmp_path / "sweeps").rglob("config.json"))  # nothing ran

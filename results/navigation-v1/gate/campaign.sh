@@ -1,0 +1,11 @@
+#!/usr/bin/env bash
+# navigation-v1 without the released code's navigation gate (--no-navigation-gate: every task
+# guided), the paper's protocol, the paper-level set, seeds 6, 14 and 20, with the etr of each
+# run: the test of whether the gate is what separates the released loop (AP about -30) from the
+# paper's v1 AP (-6.74) (results/README.md, "The gate, measured"). Run it from the repository
+# root in the project's environment; run it again and it resumes where it stopped.
+# python results/harvest.py SWEEP results/navigation-v1/gate/nav1-gate-off copies the finished runs.
+set -u
+S=${SWEEPS:-runs/sweeps}
+python -m dgcrl_ref sweep --envs navigation-v1 --methods dgcrl etr --navigation-gate off --seeds 6 14 20 \
+    --demos paper-level --no-reference --out $S/nav1-gate-off --jobs 2 --quiet
