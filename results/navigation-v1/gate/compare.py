@@ -9,6 +9,7 @@ demonstration returns -25 or less trains plain TD3, unguided), the same loop wit
 on each task (the reference). Per run: AP over the 10 tasks (mean p_i(T)), the mean p_i(i Delta),
 forgetting (their difference), the tasks guided, the rollouts added to the repository, the mean
 learning curve, the mean FT_i against the reference (the ``own`` ceiling) and the wall time.
+A second table sets the 50-task runs of seed 6 side by side, with and without the gate.
 """
 import json
 from pathlib import Path
@@ -52,6 +53,27 @@ def main() -> None:
               f"{curves.mean():.1f} | {transfer} | {run['wall']:.0f} |")
 
 
+FULL_RUNS = {
+    "released code's loop (the gate)": ROOT / "results/navigation-v1/campaign/nav1-main/navigation-v1/dgcrl/seed_6",
+    "released code's loop, --no-navigation-gate": HERE / "gate-off/seed_6",
+}
+"""The 50-task runs of seed 6 (the campaign's, and the one without the gate where it is committed)."""
+
+
+def main_full() -> None:
+    runs = {name: load(path) for name, path in FULL_RUNS.items() if (path / "results.npz").is_file()}
+    print()
+    print("| navigation-v1, seed 6, tasks 1-50 | AP | mean p_i(i Delta) | forgetting (evaluation) "
+          "| forgetting (last-episode) | tasks guided | rollouts added | wall (s) |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|")
+    for name, run in runs.items():
+        curves, p_end, p_final = run["learning_curves"], run["p_end_of_task"], run["p_final"]
+        guided = int(np.sum(np.any(run["guide_index"] >= 0, axis=1)))
+        print(f"| {name} | {p_final.mean():.2f} | {p_end.mean():.2f} | {(p_end - p_final).mean():.2f} | "
+              f"{(curves[:, -1] - p_final).mean():.2f} | {guided} / {len(curves)} | "
+              f"{int(run['additions'].sum())} | {run['wall']:.0f} |")
+
+
 def ft(mine: np.ndarray, reference: np.ndarray) -> np.ndarray:
     offset = metrics.auc_offset(mine, reference)
     return metrics.forward_transfer_per_task(mine, reference, offset, "largest-area")
@@ -59,3 +81,4 @@ def ft(mine: np.ndarray, reference: np.ndarray) -> np.ndarray:
 
 if __name__ == "__main__":
     main()
+    main_full()
