@@ -77,6 +77,12 @@ class PGConfig:
                                   on_iteration=on_iteration, **widths)
 
 
+def default_hidden(method: str) -> tuple[int, ...]:
+    """``--hidden`` when none is given: Adaptive's (embedding, LSTM) widths, else the Gaussian
+    MLP's hidden layers (LLIRL ``normal_mlp.py``:54-55, ``baselines.py``:51-54)."""
+    return (EMBED_SIZE, HIDDEN_SIZE) if method == adaptive.METHOD else HIDDEN
+
+
 def is_pg_config(data: dict) -> bool:
     """Whether a config.json's contents are a policy-gradient run's."""
     return data.get("config_format") == FORMAT
@@ -90,12 +96,11 @@ def resolve_pg_config(env: str, method: str, seed: int = 6, tasks: int | None = 
         raise RunError(f"unknown environment {env!r}; choose one of {', '.join(PRESETS)}")
     if method not in LOOPS:
         raise RunError(f"unknown policy-gradient method {method!r}; choose one of {', '.join(PG_METHODS)}")
-    default_hidden = (EMBED_SIZE, HIDDEN_SIZE) if method == adaptive.METHOD else HIDDEN
     config = PGConfig(env=env, method=method, seed=int(seed),
                       tasks=DEFAULT_TASKS if tasks is None else int(tasks),
                       iterations=ITERATIONS[env] if iterations is None else int(iterations),
                       task_seed=EVALUATION_TASK_SEED, batch_size=BATCH_SIZE,
-                      hidden=tuple(default_hidden if hidden is None else hidden),
+                      hidden=tuple(default_hidden(method) if hidden is None else hidden),
                       reward="authors" if reward is None else reward)
     validate(config)
     return config

@@ -32,8 +32,7 @@ from dgcrl_ref.report.files import ReportError, arrays_of, read
 from dgcrl_ref.report.output import bundle_parser, save_figure, write_bundle
 from dgcrl_ref.report.plots import line_name, plot_panel
 from dgcrl_ref.report.captions import context_lines
-from dgcrl_ref.report.runs import Run, load_runs
-from dgcrl_ref.report.variants import variant_text
+from dgcrl_ref.report.runs import Run, context_texts, load_runs
 from dgcrl_ref.report.unfinished import checkpoint_folder
 from dgcrl_ref.report.variants import PLAIN_CURRICULUM
 from dgcrl_ref.repository import Repository
@@ -205,7 +204,7 @@ def markdown(traced: list[Traced]) -> str:
             lines += [f"| {r['task']} | {r['p_final']:.2f} | [{r['p_final_range'][0]:.2f}, "
                       f"{r['p_final_range'][1]:.2f}] | {r['guide_return']:.2f} | "
                       f"{r['last_horizon']:.1f} | {_count(r['added'])} |" for r in rows]
-    shared = {t.run.env: variant_text(t.run.context) for t in traced if t.run.context}
+    shared = context_texts([t.run for t in traced])
     if shared:
         lines += ["", *context_lines(shared)]
     return "\n".join(lines) + "\n"

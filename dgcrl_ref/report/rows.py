@@ -6,11 +6,10 @@ from dataclasses import dataclass, field
 from dgcrl_ref.report.cells import IS_REFERENCE, NO_REFERENCE, Cell, Row, iqm_cell
 from dgcrl_ref.report.improvement import build_improvements
 from dgcrl_ref.report.paper import Published, load_published
-from dgcrl_ref.report.runs import REFERENCE, Run, groups
+from dgcrl_ref.report.runs import REFERENCE, Run, context_texts, groups
 from dgcrl_ref.report.scores import per_task_scores, planned_tasks, sample_of
 from dgcrl_ref.report.settings import Settings
 from dgcrl_ref.report.transfer import shared_ceiling_notes
-from dgcrl_ref.report.variants import variant_text
 from dgcrl_ref.report.unfinished import NO_FINISHED_RUN, missing_of
 
 
@@ -87,6 +86,6 @@ def build_report(runs: list[Run], settings: Settings = Settings(), missing: tupl
         notes,
         tuple(sorted({run.tasks for run in runs})),
         load_published() if settings.paper else None,
-        {run.env: variant_text(run.context) for run in runs if run.context},
+        context_texts(runs),
         tuple(missing),
     )

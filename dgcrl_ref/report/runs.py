@@ -20,7 +20,8 @@ from dgcrl_ref.checkpoint import LATEST
 from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.report import unfinished
 from dgcrl_ref.report.files import ReportError, arrays_of, finite, read
-from dgcrl_ref.report.variants import PLAIN_CURRICULUM, REFERENCE, Variant, label, shared_context, variant_of
+from dgcrl_ref.report.variants import (PLAIN_CURRICULUM, REFERENCE, Variant, label, shared_context, variant_of,
+                                       variant_text)
 
 __all__ = ["REFERENCE", "ReportError", "Run", "find_run_dirs", "groups", "load_run", "load_runs"]
 
@@ -195,6 +196,12 @@ def load_runs(paths, seeds: tuple[int, ...] = (), plain_curriculum: str = PLAIN_
             raise _duplicate(run, seen[run.key])
         seen[run.key] = run.path
     return runs
+
+
+def context_texts(runs: list[Run]) -> dict[str, str]:
+    """env -> the context settings its runs share, as label text (``demos=paper-level``), for
+    the caption line under a table (:func:`dgcrl_ref.report.captions.context_lines`)."""
+    return {run.env: variant_text(run.context) for run in runs if run.context}
 
 
 def groups(runs: list[Run]) -> dict[tuple[str, str, Variant], list[Run]]:

@@ -50,9 +50,7 @@ from dgcrl_ref.presets import PRESETS
 from dgcrl_ref.initial_demos import shipped_demos_dir
 from dgcrl_ref.io import load_json
 from dgcrl_ref.learner import TD3Config
-from dgcrl_ref.pg.config import PG_METHODS, PGConfig
-from dgcrl_ref.pg.gaussian import HIDDEN
-from dgcrl_ref.pg.lstm import EMBED_SIZE, HIDDEN_SIZE
+from dgcrl_ref.pg.config import PG_METHODS, PGConfig, default_hidden
 from dgcrl_ref.pg.protocol import ITERATIONS
 from dgcrl_ref.report.files import ReportError
 
@@ -200,7 +198,7 @@ def _default(key: str, method: str, env: str, config: dict) -> object:
             return UNKNOWN
         return str(PRESETS[env].episodes if key == "episodes" else ITERATIONS[env])
     if key == "hidden":  # the policy-gradient baselines' widths (resolve_pg_config)
-        return "x".join(map(str, (EMBED_SIZE, HIDDEN_SIZE) if method == "adaptive" else HIDDEN))
+        return "x".join(map(str, default_hidden(method)))
     if key in ("beta_schedule", "noise_schedule") and env in PRESETS:
         return schedule_defaults(env, method, stored_curriculum(config))[key]
     return DEFAULTS[key]

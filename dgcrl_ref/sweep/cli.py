@@ -48,6 +48,13 @@ GATE = {"on": True, "off": False}
 """``--navigation-gate`` values -> the setting (``off`` is the run command's ``--no-navigation-gate``)."""
 
 
+def _gate(text: str) -> bool:
+    """``--navigation-gate on|off`` as the setting's value."""
+    if text not in GATE:
+        raise argparse.ArgumentTypeError(f"{text!r} is not on or off")
+    return GATE[text]
+
+
 def _count(text: str) -> int:
     """A non-negative integer (``--max-failures 0``: no retry)."""
     try:
@@ -73,7 +80,7 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--reset", nargs="+", choices=RESETS, help="dgcrl reset strategies to sweep")
     p.add_argument("--demos", nargs="+", type=commandline.fraction_or_path, help="initial sets to sweep: fractions or directories")
     p.add_argument("--curriculum", nargs="+", choices=CURRICULA, help="readings of Algorithm 1 to sweep")
-    p.add_argument("--navigation-gate", nargs="+", choices=list(GATE),
+    p.add_argument("--navigation-gate", nargs="+", type=_gate, metavar="on|off",
                    help="dgcrl under the released code's loop on navigation: with its gate (on, the "
                         "default) or every task guided (off, a diagnostic; the run command's "
                         "--no-navigation-gate)")
@@ -126,8 +133,8 @@ def grids(args) -> list[Grid]:
     unknown = [name for name in args.campaigns if name not in CAMPAIGNS]
     if unknown:
         raise RunError(f"unknown campaign {unknown[0]!r}; choose from {', '.join(CAMPAIGNS)}")
-    swept = {VARIANT_FLAGS[flag]: tuple(GATE[v] if flag == "navigation_gate" else v for v in getattr(args, flag))
-             for flag in VARIANT_FLAGS if getattr(args, flag)}
+    swept = {VARIANT_FLAGS[flag]: tuple(getattr(args, flag)) for flag in VARIANT_FLAGS
+             if getattr(args, flag)}
     # One value is a setting of every point that takes it; several make one variant each.
     variants = {k: v for k, v in swept.items() if len(v) > 1}
     common = {**_common(args), **{k: v[0] for k, v in swept.items() if len(v) == 1}}

@@ -34,6 +34,11 @@ def load(run_dir: Path) -> dict:
     return {**arrays, "wall": json.loads((run_dir / "summary.json").read_text())["wall_time_s"]}
 
 
+def guided(run: dict) -> int:
+    """Tasks with a guide in any episode (a gated task has none: guide_index -1 throughout)."""
+    return int(np.sum(np.any(run["guide_index"] >= 0, axis=1)))
+
+
 def main() -> None:
     runs = {name: load(path) for name, path in RUNS.items()}
     reference = runs["reference (TD3 from scratch per task)"]["learning_curves"]
@@ -41,15 +46,14 @@ def main() -> None:
           "| tasks guided | rollouts added | mean curve | mean FT_i (own ceiling) | wall (s) |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|")
     for name, run in runs.items():
-        curves, guided = run["learning_curves"], None
-        if "guide_index" in run:
-            guided = int(np.sum(np.any(run["guide_index"] >= 0, axis=1)))
+        curves = run["learning_curves"]
+        tasks_guided = guided(run) if "guide_index" in run else None
         added = int(run["additions"].sum()) if "additions" in run else None
         is_reference = curves is reference
         transfer = "" if is_reference else f"{np.mean(ft(curves, reference)):.2f}"
         print(f"| {name} | {run['p_final'].mean():.2f} | {run['p_end_of_task'].mean():.2f} | "
               f"{(run['p_end_of_task'] - run['p_final']).mean():.2f} | "
-              f"{'' if guided is None else f'{guided} / {len(curves)}'} | {'' if added is None else added} | "
+              f"{'' if tasks_guided is None else f'{tasks_guided} / {len(curves)}'} | {'' if added is None else added} | "
               f"{curves.mean():.1f} | {transfer} | {run['wall']:.0f} |")
 
 
@@ -68,9 +72,8 @@ def main_full() -> None:
     print("|---|---:|---:|---:|---:|---:|---:|---:|")
     for name, run in runs.items():
         curves, p_end, p_final = run["learning_curves"], run["p_end_of_task"], run["p_final"]
-        guided = int(np.sum(np.any(run["guide_index"] >= 0, axis=1)))
         print(f"| {name} | {p_final.mean():.2f} | {p_end.mean():.2f} | {(p_end - p_final).mean():.2f} | "
-              f"{(curves[:, -1] - p_final).mean():.2f} | {guided} / {len(curves)} | "
+              f"{(curves[:, -1] - p_final).mean():.2f} | {guided(run)} / {len(curves)} | "
               f"{int(run['additions'].sum())} | {run['wall']:.0f} |")
 
 
