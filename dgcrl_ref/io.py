@@ -13,11 +13,21 @@ _UMASK = os.umask(0)
 os.umask(_UMASK)
 
 
+_TEMP_SUFFIX = ".tmp"
+
+
+def is_unfinished_write(path: Path) -> bool:
+    """Whether ``path`` is the temporary file of an atomic write that never reached its rename
+    (the process was killed in between): ``.NAME.XXXXXXXX.tmp``. It holds nothing of a result."""
+    name = Path(path).name
+    return name.startswith(".") and name.endswith(_TEMP_SUFFIX)
+
+
 def _atomic_write(path: Path, write) -> None:
     """Write through ``write(fileobj)`` to a temporary file beside ``path``, then rename."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=_TEMP_SUFFIX)
     try:
         os.chmod(tmp, 0o666 & ~_UMASK)  # mkstemp makes 0600 files; results are for sharing
         with os.fdopen(fd, "wb") as f:

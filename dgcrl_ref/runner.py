@@ -33,7 +33,7 @@ from dgcrl_ref.config import (
 )
 from dgcrl_ref.curriculum import TaskRecord, evaluate_agent, evaluate_on_tasks, learn_task
 from dgcrl_ref.episode_log import EpisodeLog
-from dgcrl_ref.io import load_json, load_npz, save_json, save_npz, unwritable_reason
+from dgcrl_ref.io import is_unfinished_write, load_json, load_npz, save_json, save_npz, unwritable_reason
 from dgcrl_ref.learner import action_bound, make_learner, with_noise_unit
 from dgcrl_ref.presets import get_preset
 from dgcrl_ref.progress import Progress
@@ -50,12 +50,22 @@ RUN_LOG = "run.log"
 def stored_config_path(run_dir: Path, resume: bool) -> Path | None:
     """The config.json of the run ``run_dir`` holds, which a resume must match; None for a new
     or empty folder. RunError for a file, a place that cannot be written, a folder holding
-    anything but a run, or a run without ``resume``."""
+    anything but a run, or a run without ``resume``.
+
+    A folder that holds only a driver's log and the temporary files of writes cut short (a run
+    killed while it wrote its first config.json) holds no run: those temporary files are
+    removed and the run starts afresh."""
     run_dir = Path(run_dir)
     reason = unwritable_reason(run_dir)
     if reason:
         raise RunError(f"{reason}: choose another --out")
-    if not run_dir.exists() or not any(p.name != RUN_LOG for p in run_dir.iterdir()):
+    if not run_dir.exists():
+        return None
+    entries = list(run_dir.iterdir())
+    if all(p.name == RUN_LOG or (is_unfinished_write(p) and p.is_file()) for p in entries):
+        for p in entries:
+            if p.name != RUN_LOG:
+                p.unlink()
         return None
     config_path = run_dir / "config.json"
     if not resume:

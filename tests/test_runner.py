@@ -147,6 +147,27 @@ def test_cli_never_overwrites_a_run(capsys, tmp_path, demos):
     assert (out / "seed_6" / "results.npz").read_bytes() == before
 
 
+def test_a_run_killed_while_writing_its_first_config_starts_afresh(tmp_path, demos):
+    """A kill between an atomic write and its rename leaves ``.config.json.XXXX.tmp`` (and the
+    sweep's run.log) in the run folder: that is no run, so the next attempt starts afresh and
+    removes the leftover; any other file still makes the folder someone else's."""
+    run_dir = tmp_path / "run"
+    run_dir.mkdir()
+    (run_dir / runner.RUN_LOG).write_text("started\n")
+    (run_dir / ".config.json.k2j4x9_q.tmp").write_text('{"env": "navig')
+    runner.run(tiny_config(demos_dir=demos / "v3", tasks=1), run_dir)
+    assert runner.is_complete(run_dir)
+    assert not list(run_dir.glob(".*.tmp"))
+    assert (run_dir / runner.RUN_LOG).read_text() == "started\n"
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / ".config.json.k2j4x9_q.tmp").write_text("")
+    (other / "notes.txt").write_text("mine")
+    with pytest.raises(RunError, match="already holds files"):
+        runner.run(tiny_config(demos_dir=demos / "v3", tasks=1), other)
+    assert (other / ".config.json.k2j4x9_q.tmp").exists()
+
+
 def test_cli_writes_one_folder_per_seed(tmp_path, demos):
     out = tmp_path / "out"
     assert cli.main(["navigation-v2", "--demos", str(demos / "v2"), "--tasks", "1", "--episodes", "2",
