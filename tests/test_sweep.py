@@ -66,6 +66,20 @@ def test_the_grid_holds_references_and_etr_needs_dgcrl():
     assert points[1].needs == ("navigation-v3/dgcrl/seed_6",)
 
 
+def test_each_dgcrl_variant_gets_its_etr(tmp_path):
+    """etr takes no reset, but the grown repository it executes depends on it: etr+reset=actor
+    executes dgcrl+reset=actor's repository, and nothing runs the plain dgcrl."""
+    points = expand(Grid(("navigation-v3",), ("etr",), (6,), {"reset": ("actor", "critic")},
+                         with_reference=False))
+    assert [p.label for p in points] == ["dgcrl+reset=actor", "etr+reset=actor",
+                                         "dgcrl+reset=critic", "etr+reset=critic"]
+    etr = points[1]
+    assert etr.needs == ("navigation-v3/dgcrl+reset=actor/seed_6",)
+    settings = etr.settings(tmp_path)
+    assert settings["demos"] == str((tmp_path / "navigation-v3/dgcrl+reset=actor/seed_6").resolve())
+    assert "reset" not in settings
+
+
 def test_variants_apply_only_where_a_method_takes_them():
     points = expand(Grid(("navigation-v3",), ("dgcrl", "naive"), (6,), {"reset": ("actor", "critic")}))
     assert [p.label for p in points] == ["dgcrl+reset=actor", "dgcrl+reset=critic", "naive", "reference"]

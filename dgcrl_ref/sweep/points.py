@@ -143,7 +143,7 @@ def _setting(key: str, value) -> str:
 
 def expand(grid: Grid) -> list[Point]:
     """Every point of ``grid``, in grid order (env, method, seed, variant): an etr point needs
-    the plain dgcrl point of its env and seed, which is added before it if the grid lacks it."""
+    the dgcrl point of its env, seed and variant, which is added before it if the grid lacks it."""
     common = tuple(sorted(grid.common.items()))
     points: dict[str, Point] = {}
 
@@ -151,11 +151,14 @@ def expand(grid: Grid) -> list[Point]:
         points.setdefault(point.id, point)
 
     for env, method in itertools.product(grid.envs, grid.methods):
-        for seed, variant in itertools.product(grid.seeds, _method_variants(method, grid.variants)):
-            if method == "etr":  # executes the grown repository of the plain dgcrl point
-                source = Point(env, "dgcrl", seed, (), common)
+        # etr takes no learner or curriculum settings, but the dgcrl run whose grown repository
+        # it executes does: one etr point per dgcrl variant, labelled as its source.
+        variants = _method_variants("dgcrl" if method == "etr" else method, grid.variants)
+        for seed, variant in itertools.product(grid.seeds, variants):
+            if method == "etr":
+                source = Point(env, "dgcrl", seed, variant, common)
                 add(source)
-                add(Point(env, "etr", seed, (), common, needs=(source.id,)))
+                add(Point(env, "etr", seed, variant, common, needs=(source.id,)))
             else:
                 add(Point(env, method, seed, variant, common))
     if grid.with_reference:
