@@ -62,6 +62,21 @@ def test_resume_equals_an_uninterrupted_run(method, tmp_path, monkeypatch):
     assert summary["average_performance"] == pytest.approx(results["p_final"].mean())
 
 
+def test_a_finished_runs_loop_loads_from_its_checkpoint(tmp_path):
+    """load_loop gives the policies the run ended with: their p_i(T) are the run's, bit for bit
+    (evaluation draws its own per-task streams)."""
+    config = tiny("llirl")
+    runner.run(config, tmp_path / "run")
+    loop = runner.load_loop(tmp_path / "run")
+    assert loop.tasks_done == config.tasks
+    stored = load_npz(tmp_path / "run" / "results.npz")["p_final"]
+    assert loop.result().p_final.tobytes() == stored.tobytes()
+    (tmp_path / "empty").mkdir()
+    (tmp_path / "empty" / "config.json").write_text(json.dumps(config.to_json()))
+    with pytest.raises(checkpoint.CheckpointError, match="no checkpoint"):
+        runner.load_loop(tmp_path / "empty")
+
+
 def test_the_run_directory(tmp_path):
     config = tiny("robust")
     runner.run(config, tmp_path / "run")

@@ -146,6 +146,20 @@ def run(config: PGConfig, run_dir: Path, resume: bool = False, progress: Progres
     return _finish(config, run_dir, {**loop.arrays(), "p_final": p_final}, elapsed, command)
 
 
+def load_loop(run_dir: Path) -> TaskLoop:
+    """The loop of the run in ``run_dir`` as its latest checkpoint left it: its policies (and
+    learners) after the last task it finished, for analyses that evaluate them in other ways.
+    A finished run keeps its checkpoint in the run directory (results/ does not)."""
+    run_dir = Path(run_dir)
+    config = PGConfig.from_json(load_json(run_dir / "config.json"))
+    root = run_dir / "checkpoint"
+    if not (root / checkpoint.LATEST).is_file():
+        raise checkpoint.CheckpointError(f"{root}: no checkpoint to load")
+    loop = config.make_loop()
+    _restore(loop, root)
+    return loop
+
+
 def _restore(loop: TaskLoop, root: Path) -> float:
     """Put ``loop`` back into the latest checkpoint; the run's elapsed seconds so far."""
     shapes = {name: array.shape for name, array in loop.arrays().items()}
