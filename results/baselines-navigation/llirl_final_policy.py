@@ -27,7 +27,7 @@ def readings(run_dir: Path) -> dict:
     if ours.tobytes() != stored.tobytes():
         raise SystemExit(f"{run_dir}: the recomputed p_final differs from results.npz")
     last = loop.policy_for(len(loop.tasks) - 1)
-    one_policy = np.array([loop.evaluator(i, last) for i in range(len(loop.tasks))])
+    one_policy = loop.evaluator.final(lambda i: last)
     ids = loop.extras["cluster_ids"]
     p_end = loop.p_end
     return {"clusters": len(set(ids.tolist())),
