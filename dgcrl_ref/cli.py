@@ -96,7 +96,8 @@ def run_parser() -> ArgumentParser:
     p.add_argument("--backend", help=f"learner backend: {', '.join(available_backends())} "
                                     f"(default {DEFAULTS['backend']})")
     p.add_argument("--device", help=f"device for backends that have one (default {DEFAULTS['device']}; cuda)")
-    p.add_argument("--dtype", choices=DTYPES, help="network arithmetic (default float32)")
+    p.add_argument("--dtype", choices=DTYPES, help="network arithmetic (default float32; the policy-gradient "
+                   "baselines float64, adaptive float32)")
     p.add_argument("--hidden", type=positive_int, nargs="+",
                    help="hidden widths (default 400 300, table A.1)")
     p.add_argument("--out", type=Path,
@@ -114,8 +115,9 @@ def run_parser() -> ArgumentParser:
 
 
 TD3_ONLY = ("episodes", "reset", "demos", "beta_schedule", "curriculum", "noise_schedule", "noise_scale", "backend",
-            "device", "dtype", "tensorboard", "navigation_gate")
-"""Options of the TD3 methods that a policy-gradient method does not take."""
+            "device", "tensorboard", "navigation_gate")
+"""Options of the TD3 methods that a policy-gradient method does not take (``--dtype`` it takes:
+float64, or for adaptive float32 too; :func:`dgcrl_ref.pg.config.validate`)."""
 
 
 def _pg_configs(args) -> list[PGConfig]:
@@ -128,7 +130,7 @@ def _pg_configs(args) -> list[PGConfig]:
     tasks = args.tasks or (QUICK["tasks"] if args.quick else None)
     return [resolve_pg_config(args.env, args.method, s, tasks=tasks, iterations=iterations,
                               hidden=tuple(args.hidden) if args.hidden else None,
-                              reward=args.reward) for s in args.seeds]
+                              reward=args.reward, dtype=args.dtype) for s in args.seeds]
 
 
 def _configs(args) -> list[RunConfig]:

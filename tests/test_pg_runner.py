@@ -122,6 +122,29 @@ def test_bad_settings_are_refused():
     with pytest.raises(RunError, match="two widths"):
         resolve_pg_config("navigation-v1", "adaptive", hidden=(8, 8, 8))
     assert resolve_pg_config("hopper", "llirl").iterations == 200  # hopper_llirl.sh: num_iter 200
+    with pytest.raises(RunError, match="float32 or float64"):
+        resolve_pg_config("navigation-v1", "adaptive", dtype="float16")
+    with pytest.raises(RunError, match="float64 only"):
+        resolve_pg_config("navigation-v1", "pg-naive", dtype="float32")
+
+
+def test_adaptive_runs_in_float32_by_default_and_float64_on_request(tmp_path):
+    """Adaptive's policy, its checkpoint and its stored config hold the arithmetic it ran in; the
+    Gaussian MLP methods stay float64; a config.json of before the field reads as float64."""
+    assert resolve_pg_config("navigation-v1", "pg-naive").dtype == "float64"
+    for dtype in ("float32", "float64"):
+        config = tiny("adaptive", dtype=dtype)
+        loop = config.make_loop()
+        loop.prepare()
+        assert {p.params.dtype for p in loop.policies.values()} == {np.dtype(dtype)}
+        runner.run(config, tmp_path / dtype)
+        stored = json.loads((tmp_path / dtype / "config.json").read_text())
+        assert PGConfig.from_json(stored) == config
+    assert resolve_pg_config("navigation-v1", "adaptive").dtype == "float32"
+    results = [load_npz(tmp_path / d / "results.npz") for d in ("float32", "float64")]
+    assert not np.array_equal(results[0]["learning_curves"], results[1]["learning_curves"])
+    older = {key: value for key, value in tiny("robust").to_json().items() if key != "dtype"}
+    assert PGConfig.from_json(older).dtype == "float64"
 
 
 def test_the_command_line_runs_a_method(tmp_path):
@@ -135,6 +158,8 @@ def test_the_command_line_runs_a_method(tmp_path):
     assert np.isfinite(summary["average_performance"])
     refused = subprocess.run([*args[:-1], "--reset", "actor"], capture_output=True, text=True, timeout=300)
     assert refused.returncode == 2 and "--reset" in refused.stderr
+    refused = subprocess.run([*args[:-1], "--dtype", "float32"], capture_output=True, text=True, timeout=300)
+    assert refused.returncode == 2 and "float64 only" in refused.stderr
 
 
 def test_sweep_points_of_the_policy_gradient_methods(tmp_path):

@@ -69,6 +69,11 @@ def labelled(tmp_path, method, **config):
     ("pg-naive", {"tasks": 50, "iterations": 100, "hidden": [200, 200]}, "pg-naive"),
     ("robust", {"hidden": [64, 64], "iterations": 5}, "robust [hidden=64x64, iterations=5]"),
     ("adaptive", {"hidden": [200, 200], "episodes": 3}, "adaptive"),  # no episodes: iterations
+    # the arithmetic: float32 is adaptive's default, float64 every other baseline's
+    ("adaptive", {"dtype": "float32"}, "adaptive"),
+    ("adaptive", {"dtype": "float64"}, "adaptive [dtype=float64]"),
+    ("pg-naive", {"dtype": "float64"}, "pg-naive"),
+    ("dgcrl", {"dtype": "float64"}, "dgcrl"),  # a TD3 run's dtype is td3.dtype, not this key
 ])
 def test_labels(tmp_path, method, config, expected):
     assert labelled(tmp_path, method, **config) == expected

@@ -9,6 +9,8 @@ Linear(state, 200) + ReLU, LSTM(200), ReLU, Linear mean, state-independent std, 
 learner is the domain's (REINFORCE on navigation, PPO on MuJoCo), as for every other method.
 
 Metrics (:mod:`dgcrl_ref.pg.protocol`): as Robust's, p_i(T) with the policy fine-tuned on the last task.
+
+Arithmetic: float32 by default (:data:`DTYPE`), the other four methods float64.
 """
 from __future__ import annotations
 
@@ -20,6 +22,13 @@ from dgcrl_ref.pg.robust import DomainRandomised
 from dgcrl_ref.pg.sampler import BATCH_SIZE
 
 METHOD = "adaptive"
+DTYPE = "float32"
+"""The LSTM policy's arithmetic, and so its learner's: torch's default float32, in which the LLIRL
+code runs every policy (its sampler casts each observation window with ``.float()``,
+``sampler.py``:39). Here it halves the run's cost against float64 (measured on a 2-vCPU AMD EPYC,
+AVX2, one thread: a 1600-window update 0.56 s against 1.05 s, 100 sampling steps of 16 windows
+0.32 s against 0.77 s; NumPy's float64 tanh has no SIMD loop on AVX2). float64 stays available
+(``dtype=``) for gradient checks and parity tests."""
 
 
 class Adaptive(DomainRandomised):
@@ -29,21 +38,24 @@ class Adaptive(DomainRandomised):
     method = METHOD
 
     def __init__(self, env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
-                 embed_size: int = EMBED_SIZE, hidden_size: int = HIDDEN_SIZE, **settings):
-        self.embed_size, self.hidden_size = embed_size, hidden_size
+                 embed_size: int = EMBED_SIZE, hidden_size: int = HIDDEN_SIZE, dtype: str = DTYPE,
+                 **settings):
+        self.embed_size, self.hidden_size, self.dtype = embed_size, hidden_size, np.dtype(dtype)
         super().__init__(env_name, tasks, iterations, rng, **settings)
 
     def make_policy(self, rng: np.random.Generator) -> Policy:
-        return LSTMPolicy(*dims(self.env), rng, embed_size=self.embed_size, hidden_size=self.hidden_size)
+        return LSTMPolicy(*dims(self.env), rng, embed_size=self.embed_size, hidden_size=self.hidden_size,
+                          dtype=self.dtype)
 
 
 def run(env_name: str, tasks: np.ndarray, iterations: int, rng: np.random.Generator, *,
-        embed_size: int = EMBED_SIZE, hidden_size: int = HIDDEN_SIZE,
+        embed_size: int = EMBED_SIZE, hidden_size: int = HIDDEN_SIZE, dtype: str = DTYPE,
         pretrain_iterations: int | None = None, batch_size: int = BATCH_SIZE,
         env_kwargs: dict | None = None, legal_only: bool = False, evaluate: bool = True,
         on_iteration: OnIteration | None = None) -> PGResult:
     """Adaptive, uninterrupted (:class:`Adaptive`)."""
     return Adaptive(env_name, tasks, iterations, rng, embed_size=embed_size, hidden_size=hidden_size,
+                    dtype=dtype,
                     pretrain_iterations=pretrain_iterations, batch_size=batch_size,
                     env_kwargs=env_kwargs, legal_only=legal_only, evaluate=evaluate,
                     on_iteration=on_iteration).run()

@@ -54,6 +54,10 @@ class PGConfig:
     """Navigation's reward variant (SPEC.md section 2): "authors" (default, the environment every
     other method of the table runs), "llirl" (LLIRL's ``navigation.py``, the one the paper's
     baseline numbers came from; differs on v2 and v3) or "paper-text". MuJoCo: "authors" only."""
+    dtype: str = "float64"
+    """Arithmetic of the policy and its learner (:func:`default_dtype`): float64, or for
+    ``adaptive`` float32 (its default, :data:`dgcrl_ref.pg.adaptive.DTYPE`) or float64. A config.json
+    without the field (made before 2026-12-21, when every run was float64) reads as float64."""
 
     def to_json(self) -> dict:
         return {**dataclasses.asdict(self), "config_format": FORMAT}
@@ -69,7 +73,7 @@ class PGConfig:
     def make_loop(self, on_iteration: OnIteration | None = None) -> TaskLoop:
         """The method's loop on the run's task sequence, seeded from :attr:`seed`."""
         tasks = get_preset(self.env).sample_tasks(self.tasks, self.task_seed)
-        widths = ({"embed_size": self.hidden[0], "hidden_size": self.hidden[1]}
+        widths = ({"embed_size": self.hidden[0], "hidden_size": self.hidden[1], "dtype": self.dtype}
                   if self.method == adaptive.METHOD else {"hidden": self.hidden})
         env_kwargs = {"reward": self.reward} if self.env.startswith("navigation") else None
         return LOOPS[self.method](self.env, tasks, self.iterations, np.random.default_rng(self.seed),
@@ -83,6 +87,12 @@ def default_hidden(method: str) -> tuple[int, ...]:
     return (EMBED_SIZE, HIDDEN_SIZE) if method == adaptive.METHOD else HIDDEN
 
 
+def default_dtype(method: str) -> str:
+    """The arithmetic a run of ``method`` gets when none is given: float32 for Adaptive
+    (:data:`dgcrl_ref.pg.adaptive.DTYPE`), float64 for the Gaussian MLP methods."""
+    return adaptive.DTYPE if method == adaptive.METHOD else "float64"
+
+
 def is_pg_config(data: dict) -> bool:
     """Whether a config.json's contents are a policy-gradient run's."""
     return data.get("config_format") == FORMAT
@@ -90,7 +100,7 @@ def is_pg_config(data: dict) -> bool:
 
 def resolve_pg_config(env: str, method: str, seed: int = 6, tasks: int | None = None,
                       iterations: int | None = None, hidden: tuple[int, ...] | None = None,
-                      reward: str | None = None) -> PGConfig:
+                      reward: str | None = None, dtype: str | None = None) -> PGConfig:
     """The paper's protocol for ``method`` on ``env``, with the given settings, or RunError."""
     if env not in PRESETS:
         raise RunError(f"unknown environment {env!r}; choose one of {', '.join(PRESETS)}")
@@ -101,7 +111,8 @@ def resolve_pg_config(env: str, method: str, seed: int = 6, tasks: int | None = 
                       iterations=ITERATIONS[env] if iterations is None else int(iterations),
                       task_seed=EVALUATION_TASK_SEED, batch_size=BATCH_SIZE,
                       hidden=tuple(default_hidden(method) if hidden is None else hidden),
-                      reward="authors" if reward is None else reward)
+                      reward="authors" if reward is None else reward,
+                      dtype=default_dtype(method) if dtype is None else dtype)
     validate(config)
     return config
 
@@ -121,6 +132,11 @@ def validate(config: PGConfig) -> None:
         raise RunError(f"--hidden takes positive widths, got {config.hidden}")
     if config.method == adaptive.METHOD and len(config.hidden) != 2:
         raise RunError(f"adaptive takes --hidden EMBED LSTM (two widths), got {config.hidden}")
+    if config.dtype not in ("float32", "float64"):
+        raise RunError(f"dtype must be float32 or float64, got {config.dtype!r}")
+    if config.dtype != "float64" and config.method != adaptive.METHOD:
+        raise RunError(f"{config.method} runs in float64 only (its Gaussian MLP learners are checked "
+                       f"in float64); got dtype {config.dtype}")
     if config.reward not in REWARD_TERMS:
         raise RunError(f"--reward must be one of {', '.join(REWARD_TERMS)}, got {config.reward!r}")
     if config.reward != "authors" and not config.env.startswith("navigation"):

@@ -23,6 +23,8 @@ backend             backend      ``numpy``
 td3.dtype           dtype        ``float32`` (:class:`dgcrl_ref.learner.TD3Config`)
 td3.hidden          hidden       400x300 (:class:`dgcrl_ref.learner.TD3Config`)
 hidden              hidden       200x200 (policy-gradient baselines: their policy's widths)
+dtype               dtype        float64; adaptive float32 (policy-gradient baselines; runs
+                                 made before 2026-12-21 name none: float64)
 tasks               tasks        50 (the paper's section 5)
 episodes            episodes     the env's E (table A.1: 100 navigation, 200 hopper...)
 iterations          iterations   the env's iterations (policy-gradient baselines, LLIRL's
@@ -50,7 +52,7 @@ from dgcrl_ref.presets import PRESETS
 from dgcrl_ref.initial_demos import shipped_demos_dir
 from dgcrl_ref.io import load_json
 from dgcrl_ref.learner import TD3Config
-from dgcrl_ref.pg.config import PG_METHODS, PGConfig, default_hidden
+from dgcrl_ref.pg.config import PG_METHODS, PGConfig, default_dtype, default_hidden
 from dgcrl_ref.pg.protocol import ITERATIONS
 from dgcrl_ref.report.files import ReportError
 
@@ -62,14 +64,14 @@ LABELS = {
     "reset": "reset", "demo_fraction": "demos", "curriculum": "curriculum", "navigation_gate": "navigation-gate",
     "beta_schedule": "beta", "noise_schedule": "noise", "noise_scale": "noise-scale", "demos": "demos",
     "backend": "backend", "reward": "reward",
-    "td3.dtype": "dtype", "td3.hidden": "hidden", "hidden": "hidden",
+    "td3.dtype": "dtype", "td3.hidden": "hidden", "hidden": "hidden", "dtype": "dtype",
     "tasks": "tasks", "episodes": "episodes", "iterations": "iterations",
 }
 #: The protocol of a TD3 run: how many tasks, and episodes on each.
 PROTOCOL = ("tasks", "episodes")
 #: The settings of the policy-gradient baselines a variant can differ in (their config.json holds
 #: none of the TD3 runs' settings: no demos, noise or curriculum), their protocol last.
-PG_LABELS = ("reward", "hidden", "tasks", "iterations")
+PG_LABELS = ("reward", "hidden", "dtype", "tasks", "iterations")
 _TD3 = TD3Config()
 #: The defaults of resolve_config (dgcrl_ref.config.DEFAULTS), as label text; naive's reset is "none".
 DEFAULTS = {
@@ -87,6 +89,10 @@ CONTEXT = ("demos", "backend", "td3.dtype", "td3.hidden", "beta_schedule", "nois
 Variant = tuple[tuple[str, str], ...]
 
 
+#: Top-level config.json keys only a policy-gradient run holds (a TD3 run nests its own under td3).
+_PG_ONLY = ("hidden", "dtype", "iterations")
+
+
 def _used_by(method: str) -> list[str]:
     if method == REFERENCE:
         return ["noise_scale", *PROTOCOL]
@@ -94,9 +100,10 @@ def _used_by(method: str) -> list[str]:
         return list(PG_LABELS)
     if method == "etr":  # it carries the variant of the DGCRL run it executes (variant_of)
         return _used_by("dgcrl")
+    td3_keys = [key for key in LABELS if key not in _PG_ONLY]
     if method not in OPTIONS_BY_METHOD:
-        return [key for key in LABELS if key not in ("hidden", "iterations")]
-    return [key for key in LABELS if key.removeprefix("td3.") in OPTIONS_BY_METHOD[method]] + list(PROTOCOL)
+        return td3_keys
+    return [key for key in td3_keys if key.removeprefix("td3.") in OPTIONS_BY_METHOD[method]] + list(PROTOCOL)
 
 
 def _raw(config: dict, key: str):
@@ -199,6 +206,8 @@ def _default(key: str, method: str, env: str, config: dict) -> object:
         return str(PRESETS[env].episodes if key == "episodes" else ITERATIONS[env])
     if key == "hidden":  # the policy-gradient baselines' widths (resolve_pg_config)
         return "x".join(map(str, default_hidden(method)))
+    if key == "dtype":
+        return default_dtype(method)
     if key in ("beta_schedule", "noise_schedule") and env in PRESETS:
         return schedule_defaults(env, method, stored_curriculum(config))[key]
     return DEFAULTS[key]
