@@ -26,5 +26,7 @@ done
 python -m dgcrl_ref report $RUNS --paper --out $N/table.md   # also table_returns.png/.pdf
 python -m dgcrl_ref report $RUNS --paper --forgetting last-episode > $N/table_last-episode.md
 python -m dgcrl_ref report $RUNS --paper --layout replay > $N/table_replay.md
+python -m dgcrl_ref report $RUNS --paper --layout sensitivity > $N/table_sensitivity.md
+python -m dgcrl_ref report $RUNS --paper --layout ablation-reset > $N/table_ablation.md
 python -m dgcrl_ref.report.figure $RUNS --out $N/returns
 python -m dgcrl_ref.report.curriculum $RUNS --out $N/curriculum
