@@ -9,7 +9,7 @@ import pytest
 
 from dgcrl_ref.pg.gaussian import MAX_STD, MIN_STD
 from dgcrl_ref.pg.lstm import (EMBED_SIZE, HIDDEN_SIZE, LSTM, SEQ_LEN, LSTMPolicy, batch_windows,
-                               param_layout, recent_window)
+                               param_layout, recent_window, window_sums)
 from gradcheck import numeric_grad
 
 
@@ -117,6 +117,21 @@ def test_batch_windows_on_a_hand_made_batch():
         np.testing.assert_array_equal(recent_window(padded, t, 3), llirl)
     np.testing.assert_array_equal(batch_windows(np.ones((2, 1, 1)), seq_len=5)[1][:, 0],
                                   [[0, 0, 0, 0, 1], [0, 0, 0, 1, 1]])  # H shorter than S
+
+
+@pytest.mark.parametrize("H, S", [(6, 3), (2, 5), (5, 5), (1, 1)])
+def test_window_sums_is_the_adjoint_of_batch_windows(H, S):
+    """<batch_windows(x), y> = <x, window_sums(y)> for every x, y: backward through the windows
+    gives each observation the sum of its windows' gradients (the policy's backward relies on it)."""
+    rng = np.random.default_rng(H * 10 + S)
+    x = rng.standard_normal((H, 3, 2))
+    y = rng.standard_normal((H, 3, S, 2))
+    windows, _ = batch_windows(x, seq_len=S)
+    np.testing.assert_allclose(np.sum(windows * y), np.sum(x * window_sums(y)), rtol=1e-12)
+    # By hand: observation t sits in the windows of steps t .. t + S - 1 that exist.
+    for t in range(H):
+        expected = sum(y[t + lag, :, S - 1 - lag] for lag in range(S) if t + lag < H)
+        np.testing.assert_allclose(window_sums(y)[t], expected, rtol=1e-14)
 
 
 def test_sampler_windows_give_the_training_means():

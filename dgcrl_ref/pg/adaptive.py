@@ -25,9 +25,9 @@ METHOD = "adaptive"
 DTYPE = "float32"
 """The LSTM policy's arithmetic, and so its learner's: torch's default float32, in which the LLIRL
 code runs every policy (its sampler casts each observation window with ``.float()``,
-``sampler.py``:39). Here it halves the run's cost against float64 (measured on a 2-vCPU AMD EPYC,
-AVX2, one thread: a 1600-window update 0.56 s against 1.05 s, 100 sampling steps of 16 windows
-0.32 s against 0.77 s; NumPy's float64 tanh has no SIMD loop on AVX2). float64 stays available
+``sampler.py``:39). Here it runs more than twice as fast as float64 (measured on a 2-vCPU AMD
+EPYC, AVX2, one thread, beside two other jobs, 2026-12-21: a 1600-window update 1.30 s against
+3.05 s, 100 sampling steps of 16 windows 0.98 s against 2.60 s). float64 stays available
 (``dtype=``) for gradient checks and parity tests."""
 
 

@@ -54,8 +54,12 @@ The window, as the LLIRL code forms it (the same at sampling and at training tim
   (mask 0) see the batch's zero padding as observations; their weight in the loss is zero.
 
 This module does the training-time loop over t for all (t, b) at once: :func:`batch_windows`
-builds an (H, B, S, obs_dim) array and its (H, B, S) validity, and one forward runs the
-H * B windows.
+builds an (H, B, S, .) array and its (H, B, S) validity, and one forward runs the H * B
+windows. What acts on one slot alone (the embedding and the LSTM's input projection W_ih e_j)
+runs once per observation, before the windows are cut: an observation sits in up to S windows,
+and projecting it once is S times cheaper than projecting every slot (backward, each
+observation's gradient is the sum over its windows, :func:`window_sums`). Only the recurrence
+runs per window.
 
 Parameters, one flat vector :attr:`LSTMPolicy.params` in :func:`param_layout` order
 (``embed.weight, embed.bias, lstm.weight_ih_l0, lstm.weight_hh_l0, lstm.bias_ih_l0,
@@ -67,6 +71,7 @@ U(-1/sqrt(H), 1/sqrt(H)); log_std = log(1.0) = 0.
 """
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -83,13 +88,30 @@ HIDDEN_SIZE = 200
 """Width of the LSTM's state (LLIRL ``normal_mlp.py``:55)."""
 
 
-def _sigmoid(z: np.ndarray) -> np.ndarray:
-    """1 / (1 + exp(-z)) computed as (1 + tanh(z / 2)) / 2: the same function, no overflow at
-    any z, and one transcendental pass (about five times faster than a guarded exp)."""
-    s = np.tanh(z * 0.5)
-    s += 1.0
-    s *= 0.5
-    return s
+@functools.lru_cache(maxsize=None)
+def _gate_scales(H: int, dtype: np.dtype) -> tuple[np.ndarray, np.ndarray]:
+    """The per-block scale [1/2, 1/2, 1, 1/2] and shift [1/2, 1/2, 0, 1/2] of
+    :func:`_gate_nonlinearities`, each block H wide (read-only: they are shared)."""
+    half = np.full(4 * H, 0.5, dtype)
+    half[2 * H:3 * H] = 1.0
+    shift = np.where(half == 0.5, half, 0.0).astype(dtype)
+    half.flags.writeable = shift.flags.writeable = False
+    return half, shift
+
+
+def _gate_nonlinearities(z: np.ndarray, H: int, out: np.ndarray) -> np.ndarray:
+    """[sigma(z_i); sigma(z_f); tanh(z_g); sigma(z_o)] of z (N, 4H), written into ``out``.
+
+    sigma(z) = 1 / (1 + exp(-z)) is computed as tanh(z / 2) / 2 + 1/2: the same function, no
+    overflow at any z, and so all four gates take one tanh pass over z scaled by
+    [1/2, 1/2, 1, 1/2] per block, then one affine step (scale and shift 1/2 on the sigmoid
+    blocks, 1 and 0 on g)."""
+    half, shift = _gate_scales(H, z.dtype)
+    np.multiply(z, half, out=out)
+    np.tanh(out, out=out)
+    out *= half
+    out += shift
+    return out
 
 
 def _views(flat: np.ndarray, layout: list[tuple[str, tuple[int, ...]]]) -> dict[str, np.ndarray]:
@@ -144,49 +166,62 @@ class LSTM:
         for name, shape in self.layout:
             self.p[name][...] = rng.uniform(-bound, bound, size=shape)
 
-    def forward(self, x: np.ndarray, valid: np.ndarray | None = None):
-        """Outputs h_j of every slot for inputs x (N, S, D), state zero before slot 0.
+    def project(self, x: np.ndarray) -> np.ndarray:
+        """The input side of every gate, x W_ih^T + b_ih + b_hh: x (..., D) -> (..., 4H).
+
+        It depends on x alone, so an input shared by several windows is projected once
+        (:meth:`LSTMPolicy._batch_means`)."""
+        # One product over all rows (a stacked matmul would run one small product per window).
+        zx = x.reshape(-1, self.input_size) @ self.p["weight_ih_l0"].T
+        zx += self.p["bias_ih_l0"] + self.p["bias_hh_l0"]
+        return zx.reshape(x.shape[:-1] + (4 * self.hidden_size,))
+
+    def recur(self, zx: np.ndarray, valid: np.ndarray | None = None):
+        """Outputs h_j of every slot from the projected inputs zx (N, S, 4H) (:meth:`project`),
+        state zero before slot 0.
 
         ``valid`` (N, S), 1/True where the slot holds an input; a row's valid slots must be its
         last ones (right-aligned windows). None: all valid. Returns ``(h, saved)``, h of shape
-        (N, S, H) (zero at invalid slots) and ``saved`` for :meth:`backward`.
+        (N, S, H) (zero at invalid slots) and ``saved`` for :meth:`backward_recurrence`.
         """
-        N, S, _ = x.shape
+        N, S, _ = zx.shape
         Hd = self.hidden_size
         v = np.ones((N, S), self.dtype) if valid is None else np.asarray(valid, self.dtype)
-        # The input projections of all slots in one product: x_j W_ih^T + b_ih + b_hh.
-        zx = x.reshape(N * S, -1) @ self.p["weight_ih_l0"].T
-        zx += self.p["bias_ih_l0"] + self.p["bias_hh_l0"]
-        zx = zx.reshape(N, S, 4 * Hd)
         gates = np.empty((N, S, 4 * Hd), self.dtype)  # i, f, g, o after their nonlinearities
         c_new = np.empty((N, S, Hd), self.dtype)  # c~_j, before the validity mask
         tanh_c = np.empty((N, S, Hd), self.dtype)
         h = np.empty((N, S, Hd), self.dtype)  # h_j = v_j o tanh(c~_j)
         c = np.empty((N, S, Hd), self.dtype)  # c_j = v_j c~_j
-        h_prev, c_prev = np.zeros((N, Hd), self.dtype), np.zeros((N, Hd), self.dtype)
+        c_prev = np.zeros((N, Hd), self.dtype)
         W_hhT = self.p["weight_hh_l0"].T
         for j in range(S):
-            z = zx[:, j] + h_prev @ W_hhT
+            # h_{-1} = 0: slot 0 has no recurrent term, so no product is spent on it.
+            z = zx[:, j] if j == 0 else zx[:, j] + h[:, j - 1] @ W_hhT
             a = gates[:, j]
-            a[:, :2 * Hd] = _sigmoid(z[:, :2 * Hd])  # i, f
-            a[:, 2 * Hd:3 * Hd] = np.tanh(z[:, 2 * Hd:3 * Hd])  # g
-            a[:, 3 * Hd:] = _sigmoid(z[:, 3 * Hd:])  # o
+            _gate_nonlinearities(z, Hd, out=a)
             i, f, g, o = a[:, :Hd], a[:, Hd:2 * Hd], a[:, 2 * Hd:3 * Hd], a[:, 3 * Hd:]
             c_new[:, j] = f * c_prev + i * g
             tanh_c[:, j] = np.tanh(c_new[:, j])
             vj = v[:, j, None]
             c[:, j] = vj * c_new[:, j]
             h[:, j] = vj * (o * tanh_c[:, j])
-            h_prev, c_prev = h[:, j], c[:, j]
-        return h, (x, v, gates, tanh_c, h, c)
+            c_prev = c[:, j]
+        return h, (v, gates, tanh_c, h, c)
 
-    def backward(self, dh_out: np.ndarray, saved, param_grads: bool = True,
-                 input_grad: bool = True) -> np.ndarray | None:
-        """BPTT (module docstring): dL/dx (N, S, D) from dL/dh_j (N, S, H) of every slot's output.
+    def forward(self, x: np.ndarray, valid: np.ndarray | None = None):
+        """Outputs h_j of every slot for inputs x (N, S, D): :meth:`recur` of :meth:`project`.
+        Returns ``(h, saved)``, ``saved`` for :meth:`backward`."""
+        h, saved = self.recur(self.project(x), valid)
+        return h, (x, saved)
 
-        With ``param_grads`` writes (not accumulates) dL/dtheta into :attr:`grads`.
+    def backward_recurrence(self, dh_out: np.ndarray, saved, param_grads: bool = True) -> np.ndarray:
+        """BPTT (module docstring) from dL/dh_j (N, S, H) of every slot's output to dz_j (N, S, 4H),
+        the gradient at the gates' inputs, ``saved`` from :meth:`recur`.
+
+        With ``param_grads`` writes (not accumulates) dL/dW_hh; W_ih and the biases get theirs
+        from :meth:`backward_projection` of dz.
         """
-        x, v, gates, tanh_c, h, c = saved
+        v, gates, tanh_c, h, c = saved
         N, S, Hd = h.shape
         W_hh = self.p["weight_hh_l0"]
         dz = np.empty((N, S, 4 * Hd), self.dtype)
@@ -206,17 +241,36 @@ class LSTM:
             dc = dc_tilde * f
             if j > 0:  # nothing reads h_{-1}
                 dh = d @ W_hh
-        dz_rows = dz.reshape(N * S, 4 * Hd)
         if param_grads:
-            # h_{j-1} of every slot: the outputs shifted by one, zero before slot 0.
-            h_prev = np.concatenate([np.zeros((N, 1, Hd), self.dtype), h[:, :-1]], axis=1)
-            np.matmul(dz_rows.T, x.reshape(N * S, -1), out=self.g["weight_ih_l0"])
-            np.matmul(dz_rows.T, h_prev.reshape(N * S, Hd), out=self.g["weight_hh_l0"])
+            # dW_hh = sum_j dz_j^T h_{j-1}; slot 0 reads h_{-1} = 0 and adds nothing.
+            np.matmul(dz[:, 1:].reshape(-1, 4 * Hd).T, h[:, :-1].reshape(-1, Hd),
+                      out=self.g["weight_hh_l0"])
+        return dz
+
+    def backward_projection(self, dz: np.ndarray, x: np.ndarray, param_grads: bool = True,
+                            input_grad: bool = True) -> np.ndarray | None:
+        """Back through :meth:`project`: dz (..., 4H) at the gates' inputs, x (..., D) the inputs
+        it projected. With ``param_grads`` writes dL/dW_ih and dL/db_ih = dL/db_hh; returns
+        dL/dx (..., D) when ``input_grad``."""
+        dz_rows = dz.reshape(-1, 4 * self.hidden_size)
+        if param_grads:
+            np.matmul(dz_rows.T, x.reshape(-1, self.input_size), out=self.g["weight_ih_l0"])
             self.g["bias_ih_l0"][...] = dz_rows.sum(axis=0)
             self.g["bias_hh_l0"][...] = self.g["bias_ih_l0"]
         if not input_grad:
             return None
         return (dz_rows @ self.p["weight_ih_l0"]).reshape(x.shape)
+
+    def backward(self, dh_out: np.ndarray, saved, param_grads: bool = True,
+                 input_grad: bool = True) -> np.ndarray | None:
+        """dL/dx (N, S, D) from dL/dh_j (N, S, H), ``saved`` from :meth:`forward`:
+        :meth:`backward_recurrence`, then :meth:`backward_projection`.
+
+        With ``param_grads`` writes (not accumulates) dL/dtheta into :attr:`grads`.
+        """
+        x, recur_saved = saved
+        dz = self.backward_recurrence(dh_out, recur_saved, param_grads)
+        return self.backward_projection(dz, x, param_grads, input_grad)
 
 
 # --------------------------------------------------------------------------------------------
@@ -263,9 +317,22 @@ def batch_windows(obs: np.ndarray, mask: np.ndarray | None = None,
     return windows, valid
 
 
+def window_sums(d_windows: np.ndarray) -> np.ndarray:
+    """The adjoint of :func:`batch_windows`: d_windows (H, ..., S, F) -> (H, ..., F), row t the
+    sum of the slots that hold s_t (slot k of the window of step t + S - 1 - k). Backward through
+    the windows, it gives each observation the gradient of every window it sits in."""
+    S, H = d_windows.shape[-2], d_windows.shape[0]
+    sums = np.zeros(d_windows.shape[:-2] + d_windows.shape[-1:], d_windows.dtype)
+    for k in range(S):
+        lag = S - 1 - k
+        sums[: max(H - lag, 0)] += d_windows[lag:, ..., k, :]
+    return sums
+
+
 def _as_slots(window: np.ndarray, seq_len: int) -> tuple[np.ndarray, np.ndarray]:
-    """A sampler window (k, ..., obs_dim), k <= seq_len, as right-aligned slots
-    (..., seq_len, obs_dim) with their validity (the first seq_len - k slots invalid)."""
+    """A sampler window (k, ..., F), k <= seq_len, as right-aligned slots (..., seq_len, F) with
+    their validity (the first seq_len - k slots invalid); F is obs_dim for observations, 4H for
+    their projections (:meth:`LSTMPolicy.mean`)."""
     k = window.shape[0]
     if not 1 <= k <= seq_len:
         raise ValueError(f"a window of {k} observations; expected 1 to {seq_len}")
@@ -381,37 +448,54 @@ class LSTMPolicy(FlatParameters):
         """sigma = exp(clamp(log_std)), shape (act_dim,) (LLIRL ``normal_mlp.py``:85)."""
         return np.exp(self._clamped_log_std())
 
-    def _forward(self, slots: np.ndarray, valid: np.ndarray) -> np.ndarray:
-        """mu for N windows: slots (N, S, obs_dim), valid (N, S) -> (N, act_dim); keeps what
-        :meth:`_backward` needs."""
-        N, S, _ = slots.shape
-        x = np.asarray(slots, self.dtype).reshape(N * S, self.obs_dim)
-        z, x_saved = self.embed.forward(x, None)  # normal_mlp.py:78 ReLU(embed(inputs))
+    def _projected(self, obs: np.ndarray):
+        """The per-observation part of the network for obs (..., obs_dim): the embedding e =
+        ReLU(W_e s + b_e) (``normal_mlp.py``:78) and the LSTM's input projection of e,
+        (..., 4H); with what :meth:`_backward` needs."""
+        rows = np.asarray(obs, self.dtype).reshape(-1, self.obs_dim)
+        z, x_saved = self.embed.forward(rows, None)
         e, e_saved = self.embed_relu.forward(z, None)
-        hs, lstm_saved = self.lstm.forward(e.reshape(N, S, self.embed_size), valid)  # :81
-        r, r_saved = self.head_relu.forward(hs[:, -1].copy(), None)  # :84 ReLU(lstm_out[-1])
+        zx = self.lstm.project(e).reshape(obs.shape[:-1] + (4 * self.hidden_size,))
+        return zx, (e, x_saved, e_saved)
+
+    def _head(self, zx_slots: np.ndarray, valid: np.ndarray):
+        """mu (N, act_dim) of N windows of projected inputs (N, S, 4H): the LSTM over the slots
+        (:81) and the mean head on its last slot's output, ReLU(lstm_out[-1]) (:84)."""
+        hs, lstm_saved = self.lstm.recur(zx_slots, valid)
+        r, r_saved = self.head_relu.forward(hs[:, -1].copy(), None)
         mu, mu_saved = self.mu.forward(r, None)
-        self._saved = (N, S, x_saved, e_saved, lstm_saved, r_saved, mu_saved)
+        return mu, (lstm_saved, r_saved, mu_saved)
+
+    def _batch_means(self, obs: np.ndarray) -> np.ndarray:
+        """mu at every step of a time-major batch (H, ..., obs_dim), rows (H * M, act_dim); keeps
+        what :meth:`_backward` needs.
+
+        Every observation is embedded and projected once and the projections are cut into
+        windows (:func:`batch_windows`); the per-slot arithmetic is that of the windows of
+        observations, as the embedding and the projection act on each slot alone."""
+        zx, projected_saved = self._projected(obs)
+        zx_windows, valid = batch_windows(zx, seq_len=self.seq_len)
+        mu, head_saved = self._head(zx_windows.reshape(-1, self.seq_len, 4 * self.hidden_size),
+                                    valid.reshape(-1, self.seq_len))
+        self._saved = (zx_windows.shape, projected_saved, head_saved)
         return mu
 
     def _backward(self, dmu: np.ndarray) -> None:
-        """Parameter gradients of the latest :meth:`_forward` from dL/dmu (N, act_dim), written
-        into :attr:`grads` (log_std's entries are left to the caller)."""
-        N, S, x_saved, e_saved, lstm_saved, r_saved, mu_saved = self._saved
+        """Parameter gradients of the latest :meth:`_batch_means` from dL/dmu (H * M, act_dim),
+        written into :attr:`grads` (log_std's entries are left to the caller): back through the
+        head, the LSTM (BPTT), the windows (:func:`window_sums`, each observation's gradient
+        summed over the windows that hold it), the projection and the embedding."""
+        windows_shape, (e, x_saved, e_saved), (lstm_saved, r_saved, mu_saved) = self._saved
+        N, S = dmu.shape[0], self.seq_len
         dr = self.mu.backward(dmu, mu_saved, None, True)
         dh_last = self.head_relu.backward(dr, r_saved, None, True)
         dhs = np.zeros((N, S, self.hidden_size), self.dtype)
         dhs[:, -1] = dh_last  # only the last slot's output reaches mu
-        de = self.lstm.backward(dhs, lstm_saved, param_grads=True, input_grad=True)
-        dz = self.embed_relu.backward(de.reshape(N * S, self.embed_size), e_saved, None, True)
+        dz_windows = self.lstm.backward_recurrence(dhs, lstm_saved, param_grads=True)
+        dz_obs = window_sums(dz_windows.reshape(windows_shape)).reshape(-1, 4 * self.hidden_size)
+        de = self.lstm.backward_projection(dz_obs, e, param_grads=True, input_grad=True)
+        dz = self.embed_relu.backward(de, e_saved, None, True)
         self.embed.backward(dz, x_saved, None, True, input_grad=False)
-
-    def _batch_means(self, obs: np.ndarray) -> np.ndarray:
-        """mu at every step of a time-major batch (H, ..., obs_dim), rows (H * M, act_dim)."""
-        obs = np.asarray(obs, self.dtype)
-        windows, valid = batch_windows(obs, seq_len=self.seq_len)
-        return self._forward(windows.reshape(-1, self.seq_len, self.obs_dim),
-                             valid.reshape(-1, self.seq_len))
 
     # -- the distribution, at sampling time ---------------------------------------------------
     def mean(self, window: np.ndarray) -> np.ndarray:
@@ -420,9 +504,11 @@ class LSTMPolicy(FlatParameters):
         LLIRL's ``policy(obs_seq)`` on ``obs_seq`` (k, B, obs_dim) (``sampler.py``:38-40).
         """
         window = np.asarray(window, self.dtype)
-        slots, valid = _as_slots(window, self.seq_len)
+        zx, _ = self._projected(window)
+        slots, valid = _as_slots(zx, self.seq_len)
         lead = slots.shape[:-2]
-        mu = self._forward(slots.reshape(-1, self.seq_len, self.obs_dim), valid.reshape(-1, self.seq_len))
+        mu, _ = self._head(slots.reshape(-1, self.seq_len, 4 * self.hidden_size),
+                           valid.reshape(-1, self.seq_len))
         return mu.reshape(lead + (self.act_dim,))
 
     def act(self, window: np.ndarray, noise: np.ndarray) -> np.ndarray:
