@@ -503,11 +503,28 @@ class LSTMPolicy(FlatParameters):
 
         LLIRL's ``policy(obs_seq)`` on ``obs_seq`` (k, B, obs_dim) (``sampler.py``:38-40).
         """
-        window = np.asarray(window, self.dtype)
-        zx, _ = self._projected(window)
-        slots, valid = _as_slots(zx, self.seq_len)
+        return self._mean_of_features(self.features(window))
+
+    @property
+    def feature_size(self) -> int:
+        """Width of :meth:`features`: 4H."""
+        return 4 * self.hidden_size
+
+    def features(self, obs: np.ndarray) -> np.ndarray:
+        """What the policy keeps of each observation (..., obs_dim): the LSTM's input projection
+        of its embedding, (..., 4H). A window's mean depends on its observations only through
+        these, so the sampler computes them once per step (:meth:`act_on_features`), not once
+        for each of the 5 windows an observation sits in."""
+        return self._projected(np.asarray(obs, self.dtype))[0]
+
+    def act_on_features(self, feature_window: np.ndarray, noise: np.ndarray) -> np.ndarray:
+        """:meth:`act` on the window's :meth:`features` (k, ..., 4H) instead of its observations."""
+        return self._mean_of_features(feature_window) + self.std * noise
+
+    def _mean_of_features(self, feature_window: np.ndarray) -> np.ndarray:
+        slots, valid = _as_slots(feature_window, self.seq_len)
         lead = slots.shape[:-2]
-        mu, _ = self._head(slots.reshape(-1, self.seq_len, 4 * self.hidden_size),
+        mu, _ = self._head(slots.reshape(-1, self.seq_len, self.feature_size),
                            valid.reshape(-1, self.seq_len))
         return mu.reshape(lead + (self.act_dim,))
 

@@ -22,8 +22,10 @@ so the draws do not depend on when episodes end, and both paths below use the sa
 
 A recurrent policy (:class:`~dgcrl_ref.pg.lstm.LSTMPolicy`, ``policy.recurrent``; Adaptive) acts on
 the window of the last 5 observations of its episode, s_{max(0, t-4)} .. s_t (LLIRL
-``sampler.py``:33-38, ``np.stack(obs_hist)[-5:]``): ``obs[t]`` is written before the policy is
-called and :func:`~dgcrl_ref.pg.lstm.recent_window` cuts the window from the batch so far.
+``sampler.py``:33-38, ``np.stack(obs_hist)[-5:]``). The window's observations reach the LSTM
+only through a per-observation projection (:meth:`~dgcrl_ref.pg.lstm.LSTMPolicy.features`), so
+the sampler keeps those, one row per step, and :func:`~dgcrl_ref.pg.lstm.recent_window` cuts the
+window from them: each observation is projected once, not once per window it sits in.
 
 Envs without ``step_batch`` (the MuJoCo bodies of ``dgcrl_ref.envs.locomotion``) run the plain
 loop: the B episodes one after another through the env's wrappers, ``env.reset()`` then
@@ -81,12 +83,19 @@ def sample_batch(policy: GaussianPolicy, env, rng: np.random.Generator,
     return play(policy, env, noise)
 
 
-def _policy_input(policy, obs: np.ndarray, t: int, rows) -> np.ndarray:
-    """What ``policy.act`` reads at step t for the batch columns ``rows``: s_t, or for a
-    recurrent policy its window (k <= 5, n, obs_dim) of the episode's last observations."""
-    if getattr(policy, "recurrent", False):
-        return recent_window(obs, t, policy.seq_len)[:, rows]
-    return obs[t, rows]
+def _actor(policy, H: int, B: int):
+    """``act(t, rows, s_t, eps)``: the actions of the batch columns ``rows`` at step t, from their
+    observations s_t (n, obs_dim) and noise (n, act_dim). A plain policy acts on s_t; a recurrent
+    one on the window (k <= 5, n, .) of its episode's last observations, kept as the policy's
+    :meth:`~dgcrl_ref.pg.lstm.LSTMPolicy.features` of each, computed once at the step it is seen."""
+    if not getattr(policy, "recurrent", False):
+        return lambda t, rows, s_t, eps: policy.act(s_t, eps)
+    features = np.zeros((H, B, policy.feature_size), policy.dtype)
+
+    def act(t, rows, s_t, eps):
+        features[t, rows] = policy.features(s_t)
+        return policy.act_on_features(recent_window(features, t, policy.seq_len)[:, rows], eps)
+    return act
 
 
 def _empty(H: int, B: int, obs_dim: int, act_dim: int):
@@ -110,9 +119,10 @@ def _play_batched(policy: GaussianPolicy, env, noise: np.ndarray) -> Batch:
     states = np.asarray(base.initial_states(B), dtype=np.float64)
     obs, actions, rewards, mask = _empty(H, B, states.shape[1], act_dim)
     running = np.ones(B, dtype=bool)
+    act = _actor(policy, H, B)
     for t in range(H):
         obs[t, running] = states[running]
-        a = policy.act(_policy_input(policy, obs, t, running), noise[t, running])
+        a = act(t, running, states[running], noise[t, running])
         next_states, r, terminated, _ = base.step_batch(states[running], a)
         actions[t, running] = a
         rewards[t, running], mask[t, running] = r, 1.0
@@ -128,13 +138,14 @@ def _play_one_by_one(policy: GaussianPolicy, env, noise: np.ndarray) -> Batch:
     ``env.step(a_t)`` with a_t = mu(s_t) + sigma noise[t, b] until terminated or truncated."""
     H, B, act_dim = noise.shape
     obs, actions, rewards, mask = None, None, None, None
+    act = _actor(policy, H, B)
     for b in range(B):
         s, _ = env.reset()
         if obs is None:
             obs, actions, rewards, mask = _empty(H, B, np.size(s), act_dim)
         for t in range(H):
             obs[t, b] = s
-            a = policy.act(_policy_input(policy, obs, t, slice(b, b + 1)), noise[t, b][None])[0]
+            a = act(t, slice(b, b + 1), obs[t, b][None], noise[t, b][None])[0]
             next_s, r, terminated, truncated, _ = env.step(a)
             actions[t, b], rewards[t, b], mask[t, b] = a, r, 1.0
             s = next_s
