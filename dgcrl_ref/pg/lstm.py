@@ -94,7 +94,8 @@ def _gate_scales(H: int, dtype: np.dtype) -> tuple[np.ndarray, np.ndarray]:
     :func:`_gate_nonlinearities`, each block H wide (read-only: they are shared)."""
     half = np.full(4 * H, 0.5, dtype)
     half[2 * H:3 * H] = 1.0
-    shift = np.where(half == 0.5, half, 0.0).astype(dtype)
+    shift = np.full(4 * H, 0.5, dtype)
+    shift[2 * H:3 * H] = 0.0
     half.flags.writeable = shift.flags.writeable = False
     return half, shift
 
@@ -452,10 +453,10 @@ class LSTMPolicy(FlatParameters):
         """The per-observation part of the network for obs (..., obs_dim): the embedding e =
         ReLU(W_e s + b_e) (``normal_mlp.py``:78) and the LSTM's input projection of e,
         (..., 4H); with what :meth:`_backward` needs."""
-        rows = np.asarray(obs, self.dtype).reshape(-1, self.obs_dim)
-        z, x_saved = self.embed.forward(rows, None)
+        obs = np.asarray(obs, self.dtype)
+        z, x_saved = self.embed.forward(obs.reshape(-1, self.obs_dim), None)
         e, e_saved = self.embed_relu.forward(z, None)
-        zx = self.lstm.project(e).reshape(obs.shape[:-1] + (4 * self.hidden_size,))
+        zx = self.lstm.project(e).reshape(obs.shape[:-1] + (self.feature_size,))
         return zx, (e, x_saved, e_saved)
 
     def _head(self, zx_slots: np.ndarray, valid: np.ndarray):
@@ -475,7 +476,7 @@ class LSTMPolicy(FlatParameters):
         observations, as the embedding and the projection act on each slot alone."""
         zx, projected_saved = self._projected(obs)
         zx_windows, valid = batch_windows(zx, seq_len=self.seq_len)
-        mu, head_saved = self._head(zx_windows.reshape(-1, self.seq_len, 4 * self.hidden_size),
+        mu, head_saved = self._head(zx_windows.reshape(-1, self.seq_len, self.feature_size),
                                     valid.reshape(-1, self.seq_len))
         self._saved = (zx_windows.shape, projected_saved, head_saved)
         return mu
@@ -492,7 +493,7 @@ class LSTMPolicy(FlatParameters):
         dhs = np.zeros((N, S, self.hidden_size), self.dtype)
         dhs[:, -1] = dh_last  # only the last slot's output reaches mu
         dz_windows = self.lstm.backward_recurrence(dhs, lstm_saved, param_grads=True)
-        dz_obs = window_sums(dz_windows.reshape(windows_shape)).reshape(-1, 4 * self.hidden_size)
+        dz_obs = window_sums(dz_windows.reshape(windows_shape)).reshape(-1, self.feature_size)
         de = self.lstm.backward_projection(dz_obs, e, param_grads=True, input_grad=True)
         dz = self.embed_relu.backward(de, e_saved, None, True)
         self.embed.backward(dz, x_saved, None, True, input_grad=False)
@@ -515,13 +516,14 @@ class LSTMPolicy(FlatParameters):
         of its embedding, (..., 4H). A window's mean depends on its observations only through
         these, so the sampler computes them once per step (:meth:`act_on_features`), not once
         for each of the 5 windows an observation sits in."""
-        return self._projected(np.asarray(obs, self.dtype))[0]
+        return self._projected(obs)[0]
 
     def act_on_features(self, feature_window: np.ndarray, noise: np.ndarray) -> np.ndarray:
         """:meth:`act` on the window's :meth:`features` (k, ..., 4H) instead of its observations."""
         return self._mean_of_features(feature_window) + self.std * noise
 
     def _mean_of_features(self, feature_window: np.ndarray) -> np.ndarray:
+        """mu (..., act_dim) of the window whose :meth:`features` are ``feature_window`` (k, ..., 4H)."""
         slots, valid = _as_slots(feature_window, self.seq_len)
         lead = slots.shape[:-2]
         mu, _ = self._head(slots.reshape(-1, self.seq_len, self.feature_size),
@@ -530,7 +532,7 @@ class LSTMPolicy(FlatParameters):
 
     def act(self, window: np.ndarray, noise: np.ndarray) -> np.ndarray:
         """a = mu(window) + sigma * eps for given standard-normal ``noise`` (..., act_dim)."""
-        return self.mean(window) + self.std * noise
+        return self.act_on_features(self.features(window), noise)
 
     def sample(self, window: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """a ~ pi(.|window), unbounded (the environment clips), noise drawn from ``rng``."""
