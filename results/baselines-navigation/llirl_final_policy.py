@@ -5,7 +5,9 @@ Our reading (SPEC.md, the policy-gradient baselines) evaluates task i with the p
 i's cluster after the last task. The other natural reading evaluates every task with the one
 policy LLIRL used last, task 50's cluster's. Both evaluate as the run did (16 stochastic
 rollouts, task i's own evaluation stream), so the first column recomputes the run's p_final
-bit for bit, which the script checks.
+bit for bit, which the script checks. It runs with the runs' BLAS thread count
+(``fixed_blas_threads``): with two OpenBLAS threads the policies' matrix products round
+differently, and on navigation-v2 the puddles turn those last bits into different returns.
 
 Each argument is a sweep's ``<env>/llirl`` folder (its ``seed_*`` runs keep their checkpoints;
 results/ does not hold them, so this runs where the sweep ran). Prints a Markdown table.
@@ -16,10 +18,12 @@ from pathlib import Path
 import numpy as np
 
 from dgcrl_ref import metrics
+from dgcrl_ref.blas_threads import fixed_blas_threads
 from dgcrl_ref.io import load_npz
 from dgcrl_ref.pg.runner import load_loop
 
 
+@fixed_blas_threads
 def readings(run_dir: Path) -> dict:
     loop = load_loop(run_dir)
     ours = loop.result().p_final
