@@ -29,7 +29,7 @@ from dgcrl_ref.io import unwritable_reason
 from dgcrl_ref.learner import DEFAULT_NOISE_SCALE, NOISE_SCALES, action_bound, check_device, make_learner, noise_unit, with_noise_unit
 from dgcrl_ref.presets import DEFAULT_TASK_SEED, EVALUATION_TASK_SEED, PRESETS, get_preset
 from dgcrl_ref.progress import Progress
-from dgcrl_ref.provenance import blas, versions
+from dgcrl_ref.provenance import blas, numpy_simd, versions
 from dgcrl_ref.replay import ReplayBuffer
 from dgcrl_ref.repository import Repository
 from dgcrl_ref.rollout import run_episode, zero_policy
@@ -87,7 +87,7 @@ def build_initial_repository(env_name: str, episodes: int = DEFAULT_EPISODES, se
                              "default_task_seed": DEFAULT_TASK_SEED, "backend": backend,
                              **({} if bound is None else {"action_bound": max_action}),
                              "noise_scale": noise_scale,
-                             "versions": versions(), "blas": blas()}
+                             "versions": versions(), "blas": blas(), "numpy_simd": numpy_simd()}
     progress = progress or Progress(K * episodes, enabled=False)
     for k, task in enumerate(preset.sample_tasks(K, DEFAULT_TASK_SEED)):
         env.unwrapped.set_task(task)

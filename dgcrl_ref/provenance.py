@@ -39,10 +39,44 @@ def _public(text: str | None) -> str | None:
 
 
 def machine_info() -> dict:
-    """Where a run ran: CPU model and count, platform, Python and NumPy versions, and the BLAS
-    kernel (:func:`blas`)."""
+    """Where a run ran: CPU model and count, platform, Python and NumPy versions, the BLAS
+    kernel (:func:`blas`) and NumPy's SIMD targets (:func:`numpy_simd`)."""
     return {"cpu": _cpu_model(), "cpus": os.cpu_count(), "platform": platform.platform(),
-            "python": platform.python_version(), "numpy": versions()["numpy"], "blas": blas()}
+            "python": platform.python_version(), "numpy": versions()["numpy"], "blas": blas(),
+            "numpy_simd": numpy_simd()}
+
+
+def numpy_simd() -> list[str]:
+    """The SIMD targets NumPy's own loops dispatch to in this process: what ``numpy.show_runtime()``
+    prints as "found" (read from the same two attributes), the CPU's minus those named in
+    ``NPY_DISABLE_CPU_FEATURES``.
+
+    Like the BLAS kernel, they change bits: under NumPy 2.4.6 the X86_V4 (AVX-512) loops of
+    float64 exp, log, log1p, expm1 and power (float32 log1p, expm1, power) round otherwise than
+    the X86_V3 (AVX2) ones, so the policy-gradient methods' Gaussian log-densities differ between
+    an AVX-512 and an AVX2 CPU even under one BLAS kernel (SPEC.md section 3, "Bit for bit").
+    """
+    from numpy._core._multiarray_umath import __cpu_dispatch__, __cpu_features__
+
+    return [target for target in __cpu_dispatch__ if __cpu_features__.get(target)]
+
+
+def differing_machine(recorded: dict | None) -> list[str]:
+    """What differs, between the machine a run recorded (summary.json's ``machine``) and this
+    process, that changes bits: the BLAS library or kernel and NumPy's SIMD targets, one line
+    each (empty: nothing known differs; a record that lacks one says so)."""
+    recorded = recorded or {}
+    lines = []
+    kernels = differing_blas(recorded.get("blas"))
+    if kernels is not None:
+        lines.append(f"OpenBLAS kernel {kernels[0] or 'not recorded'} (recorded) vs {kernels[1]} (here)")
+    targets, here = recorded.get("numpy_simd"), numpy_simd()
+    if targets is None:
+        lines.append(f"NumPy SIMD targets not recorded; here {' '.join(here) or 'none'}")
+    elif targets != here:
+        lines.append(f"NumPy SIMD targets {' '.join(targets) or 'none'} (recorded) vs "
+                     f"{' '.join(here) or 'none'} (here)")
+    return lines
 
 
 def blas() -> dict[str, str | None]:

@@ -5,11 +5,14 @@ a policy-gradient run's :class:`dgcrl_ref.pg.config.PGConfig`), with its startin
 one tree) and identified by content (``demos_sha256``). This command reads it, checks it as a
 new run's configuration is checked, refuses demonstrations whose content differs from the
 recorded ones, and runs it into ``--out``. Same configuration, same seed: the same results,
-bit for bit under the same library versions and BLAS kernel (SPEC.md section 3, "Bit for bit").
+bit for bit under the same library versions, BLAS kernel and NumPy SIMD targets (SPEC.md
+section 3, "Bit for bit"); when the run's ``summary.json`` records another kernel or other
+targets than this machine runs, a note on stderr says so before the run starts.
 """
 from __future__ import annotations
 
 import shlex
+import sys
 from pathlib import Path
 
 from dgcrl_ref import commandline
@@ -18,6 +21,7 @@ from dgcrl_ref.errors import EXIT_OK
 from dgcrl_ref.io import load_json
 from dgcrl_ref.pg.config import PGConfig, is_pg_config
 from dgcrl_ref.pg.config import validate as validate_pg
+from dgcrl_ref.provenance import differing_machine
 
 PROG = "python -m dgcrl_ref rerun"
 
@@ -60,6 +64,20 @@ def check_demos(config: RunConfig | PGConfig, recorded: str | None) -> None:
                        f"the run started from (SHA-256 {found[:12]}... against {recorded[:12]}...)")
 
 
+def machine_note(run_dir: Path) -> str | None:
+    """What will keep the rerun from the recorded bits on this machine (None: nothing known),
+    from the run's summary.json (an unfinished run has none, and no note)."""
+    path = Path(run_dir) / "summary.json"
+    if not path.is_file():
+        return None
+    differ = differing_machine(load_json(path).get("machine"))
+    if not differ:
+        return None
+    return (f"note: {'; '.join(differ)}: the rerun's results need not match the recorded ones bit for "
+            "bit (OPENBLAS_CORETYPE picks the kernel, NPY_DISABLE_CPU_FEATURES turns SIMD targets "
+            "off; SPEC.md section 3, \"Bit for bit\")")
+
+
 def _main(argv: list[str]) -> int:
     from dgcrl_ref.methods import check_run_dir, per_task, run
     from dgcrl_ref.progress import Progress
@@ -68,6 +86,9 @@ def _main(argv: list[str]) -> int:
     config, recorded = stored_config(args.run_dir)
     check_demos(config, recorded)
     check_run_dir(config, args.out, args.resume)
+    note = machine_note(args.run_dir)
+    if note:
+        print(note, file=sys.stderr)
     progress = Progress(config.tasks * per_task(config), enabled=not args.quiet)
     summary = run(config, args.out, resume=args.resume, progress=progress,
                   command=f"{PROG} {shlex.join(argv)}")

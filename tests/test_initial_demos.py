@@ -72,15 +72,20 @@ def shipped(env, name="default"):
     return Repository.load(shipped_demos_dir(env, name))
 
 
-@functools.lru_cache(maxsize=None)
 def rebuilt_prefix(env, name) -> tuple:
     """The first default task of the shipped set ``name`` rebuilt for its first
-    :data:`PREFIX_EPISODES` episodes, with the set's bound and noise scale (built once for the
-    two tests that compare it)."""
+    :data:`PREFIX_EPISODES` episodes, with the set's bound and noise scale."""
     provenance = shipped(env, name).provenance
-    return tuple(build_initial_repository(env, episodes=prefix_episodes(provenance), tasks=1, seed=0,
-                                          bound=provenance.get("action_bound"),
-                                          noise_scale=set_noise_scale(provenance)))
+    return first_default_task(env, prefix_episodes(provenance), provenance.get("action_bound"),
+                              set_noise_scale(provenance))
+
+
+@functools.lru_cache(maxsize=None)
+def first_default_task(env, episodes, bound, noise_scale) -> tuple:
+    """Built once per distinct build: the two tests that compare a prefix share it, and so do
+    the sets whose prefixes are the same build (v1's and v3's default and paper-level sets)."""
+    return tuple(build_initial_repository(env, episodes=episodes, tasks=1, seed=0, bound=bound,
+                                          noise_scale=noise_scale))
 
 
 def prefix_episodes(provenance) -> int:
@@ -138,17 +143,26 @@ def test_shipped_set_starts_with_what_the_code_builds(env, name):
     assert_same(rebuilt_prefix(env, name), shipped_prefix(repo))
 
 
-KERNEL_ATOL = 1e-6
-"""Actions rebuilt under another BLAS kernel stay this close to the shipped ones (measured: at
-most 2.1e-8 between the SkylakeX and Haswell kernels over the first 12 episodes)."""
+KERNEL_ATOL = 1e-3
+"""Actions rebuilt under another BLAS kernel stay this close to the shipped ones (1 % of the
+action bound 0.1). Measured over the first 12 episodes between the SkylakeX and Haswell kernels
+(2026-12-21, both on one AVX-512 EPYC): at most 2.6e-8 for the sets built with the relative
+noise scale, 1.6e-4 for navigation-v2's paper-level set (the absolute noise scale: ten times the
+exploration, same environment, seed and task as v2's default set); a rebuild with seed 1, what
+a change in the code looks like, differs by 0.11."""
+KERNEL_RETURN_ATOL = 0.1
+"""Likewise for the stored returns: measured at most 4.4e-6 (relative noise) and 0.019 (absolute
+noise) between the kernels, 189 with seed 1."""
 
 
 @pytest.mark.parametrize("env,name", [s for s in SETS if s[0].startswith("navigation")])
 def test_shipped_navigation_set_rebuilds_closely_on_any_kernel(env, name):
     """What holds on every CPU: the same demonstrations (tasks, episodes, lengths) with actions
-    and returns within a tolerance. Navigation's dynamics are smooth, so rounding differences do
-    not grow into other trajectories over a few episodes; MuJoCo's contacts are chaotic, so
-    there only the determinism below holds across kernels."""
+    and returns within a tolerance. On navigation a rounding difference in the learner's weights
+    moves the actions a little and does not turn into other trajectories over a few episodes
+    (MuJoCo's contacts are chaotic, so there only the determinism below holds across kernels);
+    the tolerances are the measured differences with room to spare, two orders of magnitude
+    below what a change of seed gives."""
     repo = shipped(env, name)
     note = versions_note(repo)
     if note:
@@ -157,7 +171,7 @@ def test_shipped_navigation_set_rebuilds_closely_on_any_kernel(env, name):
     assert [(d.task, d.episode, d.length) for d in rebuilt] == [(d.task, d.episode, d.length) for d in first]
     for x, y in zip(rebuilt, first):
         np.testing.assert_allclose(x.actions, y.actions, rtol=0, atol=KERNEL_ATOL)
-        assert x.stored_return == pytest.approx(y.stored_return, abs=1e-4)
+        assert x.stored_return == pytest.approx(y.stored_return, abs=KERNEL_RETURN_ATOL)
 
 
 @pytest.mark.parametrize("env", ["hopper", "navigation-v3"])

@@ -7,7 +7,10 @@ policy LLIRL used last, task 50's cluster's. Both evaluate as the run did (16 st
 rollouts, task i's own evaluation stream), so the first column recomputes the run's p_final
 bit for bit, which the script checks. It runs with the runs' BLAS thread count
 (``fixed_blas_threads``): with two OpenBLAS threads the policies' matrix products round
-differently, and on navigation-v2 the puddles turn those last bits into different returns.
+differently, and on navigation-v2 the puddles turn those last bits into different returns. For
+the same reason it must run under the runs' BLAS kernel and NumPy SIMD loops (the committed
+runs': ``OPENBLAS_CORETYPE=Haswell NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"``);
+where the recompute differs it says what differs from the run's recorded machine.
 
 Each argument is a sweep's ``<env>/llirl`` folder (its ``seed_*`` runs keep their checkpoints;
 results/ does not hold them, so this runs where the sweep ran). Prints a Markdown table.
@@ -19,8 +22,9 @@ import numpy as np
 
 from dgcrl_ref import metrics
 from dgcrl_ref.blas_threads import fixed_blas_threads
-from dgcrl_ref.io import load_npz
+from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.pg.runner import load_loop
+from dgcrl_ref.provenance import differing_machine
 
 
 @fixed_blas_threads
@@ -29,7 +33,9 @@ def readings(run_dir: Path) -> dict:
     ours = loop.result().p_final
     stored = load_npz(run_dir / "results.npz")["p_final"]
     if ours.tobytes() != stored.tobytes():
-        raise SystemExit(f"{run_dir}: the recomputed p_final differs from results.npz")
+        differ = differing_machine(load_json(run_dir / "summary.json").get("machine"))
+        raise SystemExit(f"{run_dir}: the recomputed p_final differs from results.npz"
+                         + (f" ({'; '.join(differ)})" if differ else ""))
     last = loop.policy_for(len(loop.tasks) - 1)
     one_policy = loop.evaluator.final(lambda i: last)
     ids = loop.extras["cluster_ids"]
