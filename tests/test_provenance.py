@@ -1,10 +1,12 @@
 """What a result records about its machine, and what a rerun says when this machine differs."""
 import json
 import os
+import platform
 import subprocess
 import sys
 
 import numpy as np
+import pytest
 from numpy.lib.introspect import opt_func_info
 
 from dgcrl_ref.provenance import blas, differing_machine, machine_info, numpy_simd
@@ -13,6 +15,10 @@ from dgcrl_ref.rerun import machine_note
 AVX512_TARGETS = "X86_V4 AVX512_ICL AVX512_SPR"
 """NumPy 2.4's AVX-512 dispatch targets; NPY_DISABLE_CPU_FEATURES may name them on any x86-64
 CPU (on one without them they are off already)."""
+
+
+x86_64 = pytest.mark.skipif(platform.machine().lower() not in ("x86_64", "amd64"),
+                            reason="NumPy refuses to disable x86 targets it does not dispatch to")
 
 
 def simd_in_subprocess(disabled: str | None) -> dict:
@@ -35,6 +41,7 @@ def test_the_recorded_targets_include_the_one_float64_exp_runs():
     assert machine_info()["numpy_simd"] == numpy_simd()
 
 
+@x86_64
 def test_npy_disable_cpu_features_turns_the_recorded_targets_off():
     plain, disabled = simd_in_subprocess(None), simd_in_subprocess(AVX512_TARGETS)
     assert not set(AVX512_TARGETS.split()) & set(disabled["simd"])
@@ -66,6 +73,7 @@ def test_a_rerun_notes_a_differing_machine_and_is_silent_otherwise(tmp_path):
     assert note.startswith("note: NumPy SIMD targets ") and "NPY_DISABLE_CPU_FEATURES" in note
 
 
+@x86_64
 def test_the_avx512_loops_are_why_it_matters():
     """float64 exp under the targets this machine runs against the same with AVX-512 off: equal
     where the CPU lacks AVX-512, different bits where it has it (measured with NumPy 2.4.6)."""
