@@ -21,16 +21,22 @@ x86_64 = pytest.mark.skipif(platform.machine().lower() not in ("x86_64", "amd64"
                             reason="NumPy refuses to disable x86 targets it does not dispatch to")
 
 
-def simd_in_subprocess(disabled: str | None) -> dict:
+def python_output(code: str, disabled: str | None) -> str:
+    """stdout of ``code`` in a fresh interpreter with NPY_DISABLE_CPU_FEATURES set to
+    ``disabled`` (None: unset), the only way to choose NumPy's targets (read at import)."""
     env = {k: v for k, v in os.environ.items() if k != "NPY_DISABLE_CPU_FEATURES"}
     if disabled:
         env["NPY_DISABLE_CPU_FEATURES"] = disabled
+    return subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
+                          check=True).stdout
+
+
+def simd_in_subprocess(disabled: str | None) -> dict:
     code = ("import json; from numpy.lib.introspect import opt_func_info; "
             "from dgcrl_ref.provenance import numpy_simd; "
             "exp = opt_func_info(func_name='^exp$', signature='float64')['exp']['dd']['current']; "
             "print(json.dumps({'simd': numpy_simd(), 'exp': exp}))")
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    return json.loads(out.stdout)
+    return json.loads(python_output(code, disabled))
 
 
 def test_the_recorded_targets_include_the_one_float64_exp_runs():
@@ -78,11 +84,9 @@ def test_the_avx512_loops_are_why_it_matters():
     """float64 exp under the targets this machine runs against the same with AVX-512 off: equal
     where the CPU lacks AVX-512, different bits where it has it (measured with NumPy 2.4.6)."""
     x = np.linspace(-30, 30, 100_001)
-    code = ("import numpy as np, sys; x = np.linspace(-30, 30, 100_001); "
-            "sys.stdout.write(np.exp(x).tobytes().hex())")
-    env = {**os.environ, "NPY_DISABLE_CPU_FEATURES": AVX512_TARGETS}
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True)
-    without = np.frombuffer(bytes.fromhex(out.stdout), dtype=np.float64)
+    code = ("import numpy as np, sys; "
+            "sys.stdout.write(np.exp(np.linspace(-30, 30, 100_001)).tobytes().hex())")
+    without = np.frombuffer(bytes.fromhex(python_output(code, AVX512_TARGETS)), dtype=np.float64)
     current = opt_func_info(func_name="^exp$", signature="float64")["exp"]["dd"]["current"]
     if current == "X86_V4":
         assert not np.array_equal(np.exp(x), without)
