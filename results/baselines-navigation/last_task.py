@@ -1,9 +1,9 @@
 """python results/baselines-navigation/last_task.py > results/baselines-navigation/last-task.md:
 how much of a navigation-v1 policy-gradient baseline's AP the last task's goal decides.
 
-pg-naive, robust and maml end with one policy fine-tuned on task N (and LLIRL under the
-one-policy reading, llirl-final-policy.md), and p_i(T) evaluates that one policy on every task
-i. On navigation-v1 a task is a goal, and a policy trained on task N walks to g_N. So the
+pg-naive, robust, adaptive and maml end with one policy fine-tuned on task N (and LLIRL under
+the one-policy reading, llirl-final-policy.md), and p_i(T) evaluates that one policy on every
+task i. On navigation-v1 a task is a goal, and a policy trained on task N walks to g_N. So the
 script compares each committed run's p_i(T) with the return, on task i, of the walker that
 heads straight for g_N (a = clip(g_N - s, -0.1, 0.1), the env's own step and reward, stopping
 where task i's goal box ends the episode). Then it asks what the walker's AP would be had the
@@ -24,8 +24,11 @@ from dgcrl_ref.provenance import machine_info
 from dgcrl_ref.presets import get_preset
 
 ENV, VERSION, HORIZON = "navigation-v1", 1, 100  # table A.1: H = 100 steps
-RUNS = Path(__file__).parent / "baselines-navigation" / ENV
-METHODS = ("pg-naive", "robust", "maml", "llirl")
+HERE = Path(__file__).parent
+RUNS = HERE / "baselines-navigation" / ENV
+METHODS = {"pg-naive": RUNS, "robust": RUNS, "adaptive": HERE / "baselines-navigation-adaptive" / ENV,
+           "maml": RUNS, "llirl": RUNS}
+"""Each method's run folder: Adaptive runs in its own sweep (campaign.sh)."""
 
 
 def walker_returns(targets: np.ndarray, task: np.ndarray) -> np.ndarray:
@@ -58,8 +61,8 @@ def main() -> None:
     print(f"The walker to g_{len(tasks)} = {tasks[-1].round(3).tolist()}: AP {walker.mean():.2f}.\n")
     print("| method | seed | AP (p_i(T)) | correlation of p_i(T) with the walker's return |")
     print("|---|---:|---:|---:|")
-    for method in METHODS:
-        for run in sorted((RUNS / method).glob("seed_*"), key=lambda p: int(p.name[5:])):
+    for method, runs in METHODS.items():
+        for run in sorted((runs / method).glob("seed_*"), key=lambda p: int(p.name[5:])):
             p_final = load_npz(run / "results.npz")["p_final"]
             r = np.corrcoef(p_final, walker)[0, 1]
             print(f"| {method} | {run.name[5:]} | {p_final.mean():.2f} | {r:.3f} |")
