@@ -8,10 +8,9 @@
 # runs that FT needs are the navigation campaigns' (--no-reference). Run it from the repository
 # root in the project's environment; run it again and each sweep resumes where it stopped.
 # python results/harvest.py SWEEP DEST then copies the finished runs into this folder.
-# Every committed run has the bits of an AVX2 machine (OpenBLAS's Haswell kernel, NumPy's AVX2
-# loops); these two pin them on any x86-64 CPU (SPEC.md section 3, "Bit for bit").
+# Every committed run has the bits of an AVX2 machine; ../avx2-bits.sh pins them.
 set -u
-export OPENBLAS_CORETYPE=Haswell NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"
+. "$(dirname "$0")/../avx2-bits.sh"
 S=${SWEEPS:-runs/sweeps}
 ENVS="navigation-v1 navigation-v2 navigation-v3"
 python -m dgcrl_ref sweep --envs $ENVS --methods pg-naive robust llirl maml --seeds 6 14 20 202 405 \

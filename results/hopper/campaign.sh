@@ -7,11 +7,10 @@
 # prints the estimate). Run it from the repository root in the project's environment (with the
 # mujoco extra); run it again and each sweep resumes where it stopped (finished points are
 # skipped). python results/harvest.py SWEEP DEST then copies the finished runs into
-# results/hopper/campaign/. The runs are pinned to an AVX2 machine's bits (OpenBLAS Haswell kernel,
-# NumPy without its AVX-512 loops), as the shipped hopper set and every committed navigation run
-# were made (SPEC.md section 3, "Bit for bit"); the pins name x86-64 targets.
+# results/hopper/campaign/. The runs are pinned to an AVX2 machine's bits (../avx2-bits.sh), as
+# the shipped hopper set was made.
 set -u
-export OPENBLAS_CORETYPE=Haswell NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"
+. "$(dirname "$0")/../avx2-bits.sh"
 S=${SWEEPS:-runs/sweeps}
 python -m dgcrl_ref sweep main-mujoco --envs hopper --demos paper-level \
     --out $S/hopper-main --jobs 2 --quiet

@@ -6,10 +6,9 @@
 # Run it from the repository root in the project's environment; run it again and each sweep
 # resumes where it stopped (finished points are skipped). python results/harvest.py SWEEP DEST
 # then copies the finished runs into results/navigation-v$V/campaign/.
-# Every committed v1 and v2 run was made under OpenBLAS's Haswell kernel (AVX2 EPYCs); the two
-# variables give the same bits on any x86-64 CPU (SPEC.md section 3, "Bit for bit").
+# Every committed v1 and v2 run has the bits of an AVX2 machine; ../avx2-bits.sh pins them.
 set -u
-export OPENBLAS_CORETYPE=Haswell NPY_DISABLE_CPU_FEATURES="X86_V4 AVX512_ICL AVX512_SPR"
+. "$(dirname "$0")/../avx2-bits.sh"
 V=${V:-1}
 S=${SWEEPS:-runs/sweeps}
 python -m dgcrl_ref sweep --envs navigation-v$V --methods reference naive --seeds 6 14 20 202 405 \
