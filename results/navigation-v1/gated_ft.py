@@ -1,0 +1,55 @@
+"""python results/navigation-v1/gated_ft.py [SEED...]: where navigation-v1's DGCRL forward
+transfer comes from, task group by task group, from the committed dgcrl and reference runs.
+
+Under the released code's loop (the default) a navigation task is guided only when its selected
+demonstration clears the gate (SPEC.md section 3, "navigation gate"); the others train plain TD3
+with the exploration noise the code's agent holds: table A.1's 0.05 until a task of the sequence
+has been guided, then the schedule's last value, 0.01. The reference (TD3 from scratch per task)
+always explores with 0.05. The script splits the tasks into gated before the first guided task,
+gated after it, and guided, and prints for each the mean learning-curve point of episodes 10-99
+(DGCRL and reference) and the FT_i (metrics.forward_transfer_per_task, the run's own ceiling).
+Nothing is run or fitted; a seed without both committed runs is skipped.
+"""
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from dgcrl_ref import metrics
+from dgcrl_ref.io import load_npz
+
+CAMPAIGN = Path(__file__).parent / "campaign"
+LATE = 10
+"""The first episode of the 'late' part of a task (the dip is over by then on the reference)."""
+
+
+def groups(horizons: np.ndarray) -> dict[str, np.ndarray]:
+    guided = horizons[:, 0] > 0
+    before = np.zeros_like(guided)
+    before[: int(np.argmax(guided)) if guided.any() else len(guided)] = True
+    return {"gated, before the first guided task": before,
+            "gated, after it": ~guided & ~before, "guided": guided}
+
+
+def main(seeds: list[int]) -> None:
+    print(f"| seed | tasks | n | DGCRL, episodes {LATE}-99 | reference, episodes {LATE}-99 "
+          "| median FT_i | mean FT_i |")
+    print("|---:|---|---:|---:|---:|---:|---:|")
+    for seed in seeds:
+        dgcrl = CAMPAIGN / f"nav1-main/navigation-v1/dgcrl/seed_{seed}/results.npz"
+        reference = CAMPAIGN / f"nav1-baselines/navigation-v1/reference/seed_{seed}/results.npz"
+        if not (dgcrl.is_file() and reference.is_file()):
+            continue
+        ours, theirs = load_npz(dgcrl), load_npz(reference)
+        c, b = ours["learning_curves"], theirs["learning_curves"]
+        ft = metrics.forward_transfer_per_task(c, b)
+        for name, m in groups(ours["horizons"]).items():
+            if m.any():
+                print(f"| {seed} | {name} | {m.sum()} | {c[m, LATE:].mean():.1f} | {b[m, LATE:].mean():.1f} "
+                      f"| {np.median(ft[m]):.2f} | {ft[m].mean():.2f} |")
+        print(f"| {seed} | all | {len(c)} | {c[:, LATE:].mean():.1f} | {b[:, LATE:].mean():.1f} "
+              f"| {np.median(ft):.2f} | {ft.mean():.2f} |")
+
+
+if __name__ == "__main__":
+    main([int(s) for s in sys.argv[1:]] or [6, 14, 20, 202, 405])
