@@ -39,6 +39,14 @@ RELOADING = ("robust", "adaptive", "maml")
 REPS, BOOTSTRAP_SEED = 2000, 0
 
 
+def run_dirs(env: str, method: str) -> list[Path]:
+    """The committed finished runs of ``method`` on ``env``, in seed order (as the report orders
+    them, so that the bootstrap draws give the report's intervals)."""
+    root = HERE / SWEEPS[method] / env / method
+    runs = [d for d in root.glob("seed_*") if (d / "summary.json").is_file()]
+    return sorted(runs, key=lambda d: int(d.name.split("_")[1]))
+
+
 def readings(run: Path) -> dict[str, float]:
     stored = load_npz(run / "results.npz")
     curves, p_end, p_final = stored["learning_curves"], stored["p_end_of_task"], stored["p_final"]
@@ -66,10 +74,8 @@ def main() -> None:
     print("|---|---|---:|---:|---:|---:|---:|---:|---:|")
     gaps: dict[tuple[str, str], list[float]] = {}  # (method, reading) -> |ours - paper| per cell
     for env in ENVS:
-        for method, sweep in SWEEPS.items():
-            root = HERE / sweep / env / method
-            runs = sorted((d for d in root.glob("seed_*") if (d / "summary.json").is_file()),
-                          key=lambda d: int(d.name.split("_")[1]))  # seed order, as the report
+        for method in SWEEPS:
+            runs = run_dirs(env, method)
             if not runs:
                 continue
             per_run = [readings(run) for run in runs]

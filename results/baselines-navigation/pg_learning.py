@@ -27,21 +27,14 @@ from dgcrl_ref.io import load_json, load_npz
 from dgcrl_ref.pg import reinforce
 from dgcrl_ref.pg.config import PGConfig
 
-HERE = Path(__file__).parent
-SWEEPS = {"pg-naive": "baselines-navigation", "robust": "baselines-navigation",
-          "adaptive": "baselines-navigation-adaptive"}
-ENVS = ("navigation-v1", "navigation-v2", "navigation-v3")
+from curve_reading import ENVS, run_dirs  # the sibling script (its folder is on sys.path)
+
+METHODS = ("pg-naive", "robust", "adaptive")
 EDGE = 10
 """Iterations averaged at each end of a task's learning curve."""
 REPLAYED = ("robust", "adaptive")
 SEGMENTS = ((0, 10), (10, 50), (50, 100))
 """Update index ranges summarised in the replay table (each phase has 100 updates)."""
-
-
-def run_dirs(env: str, method: str) -> list[Path]:
-    root = HERE / SWEEPS[method] / env / method
-    runs = [d for d in root.glob("seed_*") if (d / "summary.json").is_file()]
-    return sorted(runs, key=lambda d: int(d.name.split("_")[1]))
 
 
 def learning_row(runs: list[Path]) -> list[float]:
@@ -59,7 +52,7 @@ def print_learning_table() -> None:
           "| mean p_i(i Delta) | mean p_i(T) |")
     print("|---|---|---:|---:|---:|---:|---:|---:|")
     for env in ENVS:
-        for method in SWEEPS:
+        for method in METHODS:
             runs = run_dirs(env, method)
             if runs:
                 cells = " | ".join(f"{v:.2f}" for v in learning_row(runs))
