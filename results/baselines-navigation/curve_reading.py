@@ -14,8 +14,8 @@ from somewhere the code does not say. Two readings:
   meta-trained policy; pg-naive: the policy after task i - 1; LLIRL: its cluster's policy),
   p_i(i Delta) its last point: AP = mean_i curve_i[0], forgetting = mean_i [curve_i[-1] - curve_i[0]].
 
-Each cell is the IQM over the committed seeds with its 95% stratified-bootstrap interval (2000
-replicates, generator seed 0, one score per run: the report's defaults). The last table gives the
+Each cell is the report's own IQM cell (``dgcrl_ref.report.cells.iqm_cell`` with the report's
+default settings: one score per run, 95% stratified-bootstrap interval, 2000 replicates, seed 0). The last table gives the
 mean absolute difference from the paper's values under each reading, per method and per group
 of methods, over the cells with 5 seeds.
 """
@@ -23,9 +23,11 @@ from pathlib import Path
 
 import numpy as np
 
-from dgcrl_ref import stats
+from dgcrl_ref import metrics
 from dgcrl_ref.io import load_npz
+from dgcrl_ref.report.cells import iqm_cell
 from dgcrl_ref.report.paper import load_published
+from dgcrl_ref.report.settings import Settings
 
 HERE = Path(__file__).parent
 SWEEPS = {"pg-naive": "baselines-navigation", "robust": "baselines-navigation",
@@ -36,7 +38,8 @@ SEEDS = 5
 READINGS = ("evaluation", "curve")
 RELOADING = ("robust", "adaptive", "maml")
 """The methods that reload one pre-trained (or meta-trained) policy for every task."""
-REPS, BOOTSTRAP_SEED = 2000, 0
+SETTINGS = Settings()
+"""The report's defaults: one score per run (its mean over tasks), IQM, 2000 bootstrap replicates, seed 0."""
 
 
 def run_dirs(env: str, method: str) -> list[Path]:
@@ -47,24 +50,17 @@ def run_dirs(env: str, method: str) -> list[Path]:
     return sorted(runs, key=lambda d: int(d.name.split("_")[1]))
 
 
-def readings(run: Path) -> dict[str, float]:
+def readings(run: Path) -> dict[str, np.ndarray]:
+    """The run's per-task scores under both readings (the report takes each run's mean)."""
     stored = load_npz(run / "results.npz")
     curves, p_end, p_final = stored["learning_curves"], stored["p_end_of_task"], stored["p_final"]
-    return {"AP, evaluation": p_final.mean(), "forgetting, evaluation": (p_end - p_final).mean(),
-            "AP, curve": curves[:, 0].mean(), "forgetting, curve": (curves[:, -1] - curves[:, 0]).mean()}
+    return {"AP, evaluation": p_final, "forgetting, evaluation": metrics.forgetting_per_task(p_end, p_final),
+            "AP, curve": curves[:, 0],
+            "forgetting, curve": metrics.forgetting_per_task(curves[:, -1], curves[:, 0])}
 
 
-def iqm_interval(values: list[float]) -> tuple[float, float, float]:
-    scores = np.asarray(values)[:, None]
-    if len(values) < 2:
-        return float(scores.mean()), np.nan, np.nan
-    ci = stats.stratified_bootstrap_ci(scores, {"iqm": stats.iqm}, REPS,
-                                       rng=np.random.default_rng(BOOTSTRAP_SEED))["iqm"]
-    return float(ci.point), float(ci.lower), float(ci.upper)
-
-
-def cell(point: float, lower: float, upper: float) -> str:
-    return f"{point:.2f}" if np.isnan(lower) else f"{point:.2f} [{lower:.2f}, {upper:.2f}]"
+def cell(point: float, bounds: tuple[float, float] | None) -> str:
+    return f"{point:.2f}" if bounds is None else f"{point:.2f} [{bounds[0]:.2f}, {bounds[1]:.2f}]"
 
 
 def main() -> None:
@@ -79,18 +75,19 @@ def main() -> None:
             if not runs:
                 continue
             per_run = [readings(run) for run in runs]
-            ours = {name: iqm_interval([r[name] for r in per_run]) for name in per_run[0]}
+            ours = {name: iqm_cell([r[name] for r in per_run], SETTINGS, method) for name in per_run[0]}
             theirs = paper.of(env, method, prefer="main")
             their_cells = {"AP": theirs["ap"], "forgetting": theirs["forgetting"]}
             row = [env[-2:], method, str(len(runs))]
             for metric in ("AP", "forgetting"):
                 value = their_cells[metric]
-                row += [cell(*ours[f"{metric}, evaluation"]), cell(*ours[f"{metric}, curve"]),
-                        cell(value.value, value.low, value.high)]
+                row += [cell(ours[f"{metric}, evaluation"].point, ours[f"{metric}, evaluation"].bounds),
+                        cell(ours[f"{metric}, curve"].point, ours[f"{metric}, curve"].bounds),
+                        cell(value.value, None if value.low is None else (value.low, value.high))]
                 if len(runs) == SEEDS:
                     for reading in READINGS:
                         gaps.setdefault((method, reading), []).append(
-                            abs(ours[f"{metric}, {reading}"][0] - value.value))
+                            abs(ours[f"{metric}, {reading}"].point - value.value))
             print("| " + " | ".join(row) + " |")
     print(f"\nMean |ours - paper| over the cells with {SEEDS} seeds (AP and forgetting, every version):\n")
     print("| methods | cells | evaluation reading (ours) | curve reading |")

@@ -23,8 +23,10 @@ LATE = 10
 """The first episode of the 'late' part of a task (the dip is over by then on the reference)."""
 
 
-def groups(horizons: np.ndarray) -> dict[str, np.ndarray]:
-    guided = horizons[:, 0] > 0
+def groups(guide_index: np.ndarray) -> dict[str, np.ndarray]:
+    """The three task groups; a task is guided when any of its episodes followed a guide (the
+    runner's own test of ``guided_before``, which sets the gated tasks' noise)."""
+    guided = (guide_index >= 0).any(axis=1)
     before = np.zeros_like(guided)
     before[: int(np.argmax(guided)) if guided.any() else len(guided)] = True
     return {"gated, before the first guided task": before,
@@ -43,7 +45,7 @@ def main(seeds: list[int]) -> None:
         ours, theirs = load_npz(dgcrl), load_npz(reference)
         c, b = ours["learning_curves"], theirs["learning_curves"]
         ft = metrics.forward_transfer_per_task(c, b)
-        for name, m in groups(ours["horizons"]).items():
+        for name, m in groups(ours["guide_index"]).items():
             if m.any():
                 print(f"| {seed} | {name} | {m.sum()} | {c[m, LATE:].mean():.1f} | {b[m, LATE:].mean():.1f} "
                       f"| {np.median(ft[m]):.2f} | {ft[m].mean():.2f} |")
