@@ -7,7 +7,9 @@ with the exploration noise the code's agent holds: table A.1's 0.05 until a task
 has been guided, then the schedule's last value, 0.01. The reference (TD3 from scratch per task)
 always explores with 0.05. The script splits the tasks into gated before the first guided task,
 gated after it, and guided, and prints for each the mean learning-curve point of episodes 10-99
-(DGCRL and reference) and the FT_i (metrics.forward_transfer_per_task, the run's own ceiling).
+(DGCRL and reference) and the FT_i (metrics.forward_transfer_per_task, the run's own ceiling),
+for the main runs (learner and buffer reset for every task) and for the runs that reset nothing
+(``--reset none``, the released code as committed), each against the same seed's reference.
 Nothing is run or fitted; a seed without both committed runs is skipped.
 """
 import sys
@@ -19,6 +21,8 @@ from dgcrl_ref import metrics
 from dgcrl_ref.io import load_npz
 
 CAMPAIGN = Path(__file__).parent / "campaign"
+DGCRL_RUNS = {"both": "nav1-main", "none": "nav1-reset-none"}
+"""The dgcrl runs by their --reset setting: the sweep folder each is committed in."""
 LATE = 10
 """The first episode of the 'late' part of a task (the dip is over by then on the reference)."""
 
@@ -34,23 +38,24 @@ def groups(guide_index: np.ndarray) -> dict[str, np.ndarray]:
 
 
 def main(seeds: list[int]) -> None:
-    print(f"| seed | tasks | n | DGCRL, episodes {LATE}-99 | reference, episodes {LATE}-99 "
+    print(f"| reset | seed | tasks | n | DGCRL, episodes {LATE}-99 | reference, episodes {LATE}-99 "
           "| median FT_i | mean FT_i |")
-    print("|---:|---|---:|---:|---:|---:|---:|")
-    for seed in seeds:
-        dgcrl = CAMPAIGN / f"nav1-main/navigation-v1/dgcrl/seed_{seed}/results.npz"
-        reference = CAMPAIGN / f"nav1-baselines/navigation-v1/reference/seed_{seed}/results.npz"
-        if not (dgcrl.is_file() and reference.is_file()):
-            continue
-        ours, theirs = load_npz(dgcrl), load_npz(reference)
-        c, b = ours["learning_curves"], theirs["learning_curves"]
-        ft = metrics.forward_transfer_per_task(c, b)
-        for name, m in groups(ours["guide_index"]).items():
-            if m.any():
-                print(f"| {seed} | {name} | {m.sum()} | {c[m, LATE:].mean():.1f} | {b[m, LATE:].mean():.1f} "
-                      f"| {np.median(ft[m]):.2f} | {ft[m].mean():.2f} |")
-        print(f"| {seed} | all | {len(c)} | {c[:, LATE:].mean():.1f} | {b[:, LATE:].mean():.1f} "
-              f"| {np.median(ft):.2f} | {ft.mean():.2f} |")
+    print("|---|---:|---|---:|---:|---:|---:|---:|")
+    for reset, sweep in DGCRL_RUNS.items():
+        for seed in seeds:
+            dgcrl = CAMPAIGN / f"{sweep}/navigation-v1/dgcrl/seed_{seed}/results.npz"
+            reference = CAMPAIGN / f"nav1-baselines/navigation-v1/reference/seed_{seed}/results.npz"
+            if dgcrl.is_file() and reference.is_file():
+                print_seed(reset, seed, load_npz(dgcrl), load_npz(reference))
+
+
+def print_seed(reset: str, seed: int, ours: dict, theirs: dict) -> None:
+    c, b = ours["learning_curves"], theirs["learning_curves"]
+    ft = metrics.forward_transfer_per_task(c, b)
+    rows = [(name, m) for name, m in groups(ours["guide_index"]).items() if m.any()]
+    for name, m in rows + [("all", np.ones(len(c), dtype=bool))]:
+        print(f"| {reset} | {seed} | {name} | {m.sum()} | {c[m, LATE:].mean():.1f} "
+              f"| {b[m, LATE:].mean():.1f} | {np.median(ft[m]):.2f} | {ft[m].mean():.2f} |")
 
 
 if __name__ == "__main__":
