@@ -7,7 +7,8 @@ with the exploration noise the code's agent holds: table A.1's 0.05 until a task
 has been guided, then the schedule's last value, 0.01. The reference (TD3 from scratch per task)
 always explores with 0.05. The script splits the tasks into gated before the first guided task,
 gated after it, and guided, and prints for each the mean learning-curve point of episodes 10-99
-(DGCRL and reference) and the FT_i (metrics.forward_transfer_per_task, the run's own ceiling),
+(DGCRL and reference) and the FT_i (metrics.forward_transfer_per_task, the run's own ceiling;
+the mean leaves out the task whose reference reaches that ceiling, where FT_i is undefined),
 for the main runs (learner and buffer reset for every task) and for the runs that reset nothing
 (``--reset none``, the released code as committed), each against the same seed's reference.
 Nothing is run or fitted; a seed without both committed runs is skipped.
@@ -55,7 +56,15 @@ def print_seed(reset: str, seed: int, ours: dict, theirs: dict) -> None:
     rows = [(name, m) for name, m in groups(ours["guide_index"]).items() if m.any()]
     for name, m in rows + [("all", np.ones(len(c), dtype=bool))]:
         print(f"| {reset} | {seed} | {name} | {m.sum()} | {c[m, LATE:].mean():.1f} "
-              f"| {b[m, LATE:].mean():.1f} | {np.median(ft[m]):.2f} | {ft[m].mean():.2f} |")
+              f"| {b[m, LATE:].mean():.1f} | {np.median(ft[m]):.2f} | {finite_mean(ft[m])} |")
+
+
+def finite_mean(ft: np.ndarray) -> str:
+    """The mean FT_i over the tasks where it is defined: with the run's own ceiling, the task
+    whose reference has the largest area has a zero denominator (metrics: -inf, or NaN at 0/0)."""
+    defined = np.isfinite(ft)
+    mean = f"{ft[defined].mean():.2f}"
+    return mean if defined.all() else f"{mean} ({(~defined).sum()} undefined left out)"
 
 
 if __name__ == "__main__":
