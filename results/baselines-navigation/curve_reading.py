@@ -28,6 +28,7 @@ from dgcrl_ref.io import load_npz
 from dgcrl_ref.report.cells import iqm_cell
 from dgcrl_ref.report.paper import load_published
 from dgcrl_ref.report.settings import Settings
+from dgcrl_ref.report.text import cell_text, published_text
 
 HERE = Path(__file__).parent
 SWEEPS = {"pg-naive": "baselines-navigation", "robust": "baselines-navigation",
@@ -38,6 +39,8 @@ SEEDS = 5
 READINGS = ("evaluation", "curve")
 RELOADING = ("robust", "adaptive", "maml")
 """The methods that reload one pre-trained (or meta-trained) policy for every task."""
+DIGITS = 2
+"""Decimals of every cell, as the paper prints its values."""
 SETTINGS = Settings()
 """The report's defaults: one score per run (its mean over tasks), IQM, 2000 bootstrap replicates, seed 0."""
 
@@ -59,10 +62,6 @@ def readings(run: Path) -> dict[str, np.ndarray]:
             "forgetting, curve": metrics.forgetting_per_task(curves[:, -1], curves[:, 0])}
 
 
-def cell(point: float, bounds: tuple[float, float] | None) -> str:
-    return f"{point:.2f}" if bounds is None else f"{point:.2f} [{bounds[0]:.2f}, {bounds[1]:.2f}]"
-
-
 def main() -> None:
     paper = load_published()
     print("| version | method | seeds | AP, evaluation (ours) | AP, curve | paper AP "
@@ -81,9 +80,8 @@ def main() -> None:
             row = [env[-2:], method, str(len(runs))]
             for metric in ("AP", "forgetting"):
                 value = their_cells[metric]
-                row += [cell(ours[f"{metric}, evaluation"].point, ours[f"{metric}, evaluation"].bounds),
-                        cell(ours[f"{metric}, curve"].point, ours[f"{metric}, curve"].bounds),
-                        cell(value.value, None if value.low is None else (value.low, value.high))]
+                row += [cell_text(ours[f"{metric}, evaluation"], DIGITS),
+                        cell_text(ours[f"{metric}, curve"], DIGITS), published_text(value, DIGITS)]
                 if len(runs) == SEEDS:
                     for reading in READINGS:
                         gaps.setdefault((method, reading), []).append(
