@@ -1,5 +1,6 @@
-"""python results/navigation-v1/gated_ft.py [SEED...]: where navigation-v1's DGCRL forward
-transfer comes from, task group by task group, from the committed dgcrl and reference runs.
+"""python results/navigation-v1/gated_ft.py RUN_FOLDER...: where navigation-v1's DGCRL forward
+transfer comes from, task group by task group, from the committed runs under the folders given
+(``results/navigation/regenerate.sh`` passes the folders of its tables and writes gated-ft.md).
 
 Under the released code's loop (the default) a navigation task is guided only when its selected
 demonstration clears the gate (SPEC.md section 3, "navigation gate"); the others train plain TD3
@@ -7,23 +8,25 @@ with the exploration noise the code's agent holds: table A.1's 0.05 until a task
 has been guided, then the schedule's last value, 0.01. The reference (TD3 from scratch per task)
 always explores with 0.05. The script splits the tasks into gated before the first guided task,
 gated after it, and guided, and prints for each the mean learning-curve point of episodes 10-99
-(DGCRL and reference) and the FT_i (metrics.forward_transfer_per_task, the run's own ceiling;
-the mean leaves out the task whose reference reaches that ceiling, where FT_i is undefined),
-for the main runs (learner and buffer reset for every task) and for the runs that reset nothing
-(``--reset none``, the released code as committed), each against the same seed's reference.
-Nothing is run or fitted; a seed without both committed runs is skipped.
+(DGCRL and reference) and the FT_i, for the main dgcrl runs (learner and buffer reset for every
+task) and for the runs that reset nothing (``--reset none``, the released code as committed).
+FT_i is the report's (``--ft-ceiling shared``: one ceiling over every run of the seed under the
+folders given), so the row "all" is the seed's FT in the navigation table and the groups' means,
+weighted by their task counts, add up to it. Nothing is run or fitted; a dgcrl run without its
+seed's reference is skipped.
 """
 import sys
-from pathlib import Path
 
 import numpy as np
 
-from dgcrl_ref import metrics
 from dgcrl_ref.io import load_npz
+from dgcrl_ref.metrics import mean_over_defined
+from dgcrl_ref.report.runs import REFERENCE, load_runs
+from dgcrl_ref.report.transfer import forward_transfer_by_run
 
-CAMPAIGN = Path(__file__).parent / "campaign"
-DGCRL_RUNS = {"both": "nav1-main", "none": "nav1-reset-none"}
-"""The dgcrl runs by their --reset setting: the sweep folder each is committed in."""
+ENV = "navigation-v1"
+RESETS = {"both": (), "none": (("reset", "none"),)}
+"""The dgcrl runs shown, by their --reset setting: the report's variant of each (main: none)."""
 LATE = 10
 """The first episode of the 'late' part of a task (the dip is over by then on the reference)."""
 
@@ -38,34 +41,38 @@ def groups(guide_index: np.ndarray) -> dict[str, np.ndarray]:
             "gated, after it": ~guided & ~before, "guided": guided}
 
 
-def main(seeds: list[int]) -> None:
+def main(folders: list[str]) -> None:
+    runs = [run for run in load_runs(folders) if run.env == ENV]
+    ft_by_run = forward_transfer_by_run(runs, "shared")
+    references = {run.seed: run for run in runs if run.method == REFERENCE and not run.variant}
     print(f"| reset | seed | tasks | n | DGCRL, episodes {LATE}-99 | reference, episodes {LATE}-99 "
           "| median FT_i | mean FT_i |")
     print("|---|---:|---|---:|---:|---:|---:|---:|")
-    for reset, sweep in DGCRL_RUNS.items():
-        for seed in seeds:
-            dgcrl = CAMPAIGN / f"{sweep}/navigation-v1/dgcrl/seed_{seed}/results.npz"
-            reference = CAMPAIGN / f"nav1-baselines/navigation-v1/reference/seed_{seed}/results.npz"
-            if dgcrl.is_file() and reference.is_file():
-                print_seed(reset, seed, load_npz(dgcrl), load_npz(reference))
+    for reset, variant in RESETS.items():
+        for run in sorted(runs, key=lambda r: r.seed):
+            if run.method == "dgcrl" and run.variant == variant and run.key in ft_by_run:
+                guide_index = load_npz(run.path / "results.npz")["guide_index"]
+                print_seed(reset, run.seed, run.curves, references[run.seed].curves,
+                           ft_by_run[run.key], guide_index)
 
 
-def print_seed(reset: str, seed: int, ours: dict, theirs: dict) -> None:
-    c, b = ours["learning_curves"], theirs["learning_curves"]
-    ft = metrics.forward_transfer_per_task(c, b)
-    rows = [(name, m) for name, m in groups(ours["guide_index"]).items() if m.any()]
+def print_seed(reset: str, seed: int, c: np.ndarray, b: np.ndarray, ft: np.ndarray,
+               guide_index: np.ndarray) -> None:
+    rows = [(name, m) for name, m in groups(guide_index).items() if m.any()]
     for name, m in rows + [("all", np.ones(len(c), dtype=bool))]:
         print(f"| {reset} | {seed} | {name} | {m.sum()} | {c[m, LATE:].mean():.1f} "
-              f"| {b[m, LATE:].mean():.1f} | {np.median(ft[m]):.2f} | {finite_mean(ft[m])} |")
+              f"| {b[m, LATE:].mean():.1f} | {np.median(ft[m]):.2f} | {mean_text(ft[m])} |")
 
 
-def finite_mean(ft: np.ndarray) -> str:
-    """The mean FT_i over the tasks where it is defined: with the run's own ceiling, the task
-    whose reference has the largest area has a zero denominator (metrics: -inf, or NaN at 0/0)."""
-    defined = np.isfinite(ft)
-    mean = f"{ft[defined].mean():.2f}"
-    return mean if defined.all() else f"{mean} ({(~defined).sum()} undefined left out)"
+def mean_text(ft: np.ndarray) -> str:
+    """The mean FT_i as the report takes it (:func:`dgcrl_ref.metrics.mean_over_defined`:
+    undefined, 0/0, entries left out), saying how many were left out."""
+    undefined = int(np.isnan(ft).sum())
+    mean = f"{mean_over_defined(ft):.2f}"
+    return f"{mean} ({undefined} undefined left out)" if undefined else mean
 
 
 if __name__ == "__main__":
-    main([int(s) for s in sys.argv[1:]] or [6, 14, 20, 202, 405])
+    if len(sys.argv) < 2:
+        sys.exit(__doc__.splitlines()[0])
+    main(sys.argv[1:])
