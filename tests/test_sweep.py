@@ -20,7 +20,10 @@ from dgcrl_ref import runner
 from dgcrl_ref.config import RunError, resolve_config
 from dgcrl_ref.errors import EXIT_FAILED_POINTS
 from dgcrl_ref.io import load_npz
+from dgcrl_ref.methods import ALL_METHODS
+from dgcrl_ref.presets import PRESETS
 from dgcrl_ref.sweep import cli as sweep_cli
+from dgcrl_ref.sweep import cost
 from dgcrl_ref.sweep.drive import POLL_S, drive
 from dgcrl_ref.sweep.engines import LocalEngine, run_point
 from dgcrl_ref.sweep.index import SweepIndex, SweepLock, driver_alive
@@ -490,6 +493,15 @@ def test_of_two_drivers_started_at_once_exactly_one_wins(tmp_path):
         for racer in racers:
             racer.communicate(timeout=60)
     assert said == ["lost", "won"]
+
+
+@pytest.mark.parametrize("env", sorted(PRESETS))
+def test_every_env_and_method_has_a_cost_and_learners_scale_with_the_tasks(env):
+    for method in ALL_METHODS:
+        full = cost.point_minutes(env, method, {})
+        assert 0 < full < 1e4, (env, method)
+        if method not in ("itr", "etr"):  # a replay's few seconds are one flat figure
+            assert cost.point_minutes(env, method, {"tasks": 5}) == pytest.approx(full / 10)
 
 
 def test_a_fraction_variant_applies_to_the_common_set():

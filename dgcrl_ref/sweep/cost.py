@@ -1,12 +1,16 @@
-"""Estimated cost of a sweep point in core-minutes (one BLAS thread on this project's 2-vCPU
-Xeon), for ``--dry-run`` and the sweep's ETA.
+"""Estimated cost of a sweep point in core-minutes (one BLAS thread), for ``--dry-run`` and the
+sweep's ETA.
 
-Full-protocol figures (50 tasks x table A.1's episodes), one thread, measured: navigation-v3
-dgcrl 2522 s, naive 4809 s, reference 3164 s, itr 2 s (results/README.md, runs of 2026-12-14);
+Full-protocol figures (50 tasks x table A.1's episodes), one thread: navigation, per version, the
+median ``wall_time_s`` (summary.json) of the committed 5-seed campaign runs
+(results/navigation-v*/campaign, 2026-12-14 to 2026-12-25, 2-vCPU Xeon and AMD EPYC hosts, most
+beside one other job); the versions differ because a task's episodes end at the goal, and how
+soon depends on what the method learns there (v1's DGCRL trains its gated tasks with little
+noise, so its episodes seldom end early). v1 naive has one committed run so far (seed 405).
 MuJoCo dgcrl from the TD3 update benchmark's paper-scale estimate (hopper 45.2 min,
 half-cheetah 108.2 min, ant 146.7 min, results/README.md), taken for naive and reference too
 (the same updates per step; episodes that end early make all of them cheaper). A point with
-other tasks or episodes scales linearly.
+other tasks or episodes scales linearly; a method without a figure takes its env's dgcrl one.
 
 The policy-gradient baselines (navigation, 50 tasks x 100 iterations of 16 rollouts, one thread):
 ``python -m dgcrl_ref.pg.bench --iterations 3`` on navigation-v3, 2-vCPU AMD EPYC, 2026-12-20
@@ -18,7 +22,9 @@ from __future__ import annotations
 from dgcrl_ref.presets import get_preset
 
 FULL_RUN_MINUTES = {
-    "navigation": {"dgcrl": 2522 / 60, "naive": 4809 / 60, "reference": 3164 / 60},
+    "navigation-v1": {"dgcrl": 5546 / 60, "naive": 4182 / 60, "reference": 1847 / 60},
+    "navigation-v2": {"dgcrl": 3971 / 60, "naive": 2878 / 60, "reference": 4194 / 60},
+    "navigation-v3": {"dgcrl": 2178 / 60, "naive": 4196 / 60, "reference": 4346 / 60},
     "hopper": {"dgcrl": 45.2},
     "half-cheetah": {"dgcrl": 108.2},
     "ant": {"dgcrl": 146.7},
@@ -33,14 +39,14 @@ FULL_TASKS = 50
 
 def point_minutes(env: str, method: str, settings: dict) -> float:
     """Estimated core-minutes of one point with ``settings`` (tasks, episodes) applied."""
-    family = "navigation" if env.startswith("navigation") else env
     if method in ("itr", "etr"):
         return REPLAY_MINUTES
     if method in PG_NAVIGATION_MINUTES:
-        minutes = PG_NAVIGATION_MINUTES[method] if family == "navigation" else FULL_RUN_MINUTES[family]["dgcrl"]
+        navigation = env.startswith("navigation")
+        minutes = PG_NAVIGATION_MINUTES[method] if navigation else FULL_RUN_MINUTES[env]["dgcrl"]
         return (minutes * settings.get("tasks", FULL_TASKS) / FULL_TASKS
                 * settings.get("iterations", PG_ITERATIONS) / PG_ITERATIONS)
-    table = FULL_RUN_MINUTES[family]
+    table = FULL_RUN_MINUTES[env]
     minutes = table.get(method, table["dgcrl"])
     scale = (settings.get("tasks", FULL_TASKS) / FULL_TASKS
              * settings.get("episodes", get_preset(env).episodes) / get_preset(env).episodes)
