@@ -4,7 +4,7 @@ sweep's ETA.
 Full-protocol figures (50 tasks x table A.1's episodes), one thread: navigation, per version, the
 median ``wall_time_s`` (summary.json) of the committed 5-seed campaign runs
 (results/navigation-v*/campaign, 2026-12-14 to 2026-12-25, 2-vCPU Xeon and AMD EPYC hosts, most
-beside one other job; v1 naive: its 3 committed seeds so far). They differ by version and
+beside one other job). They differ by version and
 method because an episode ends at the goal, so a run costs what its episodes last: v1's DGCRL
 leaves most gated tasks unlearned (results/navigation-v1/gated-ft.md), their episodes run long.
 MuJoCo dgcrl from the TD3 update benchmark's paper-scale estimate (hopper 45.2 min,
@@ -22,7 +22,7 @@ from __future__ import annotations
 from dgcrl_ref.presets import get_preset
 
 FULL_RUN_MINUTES = {
-    "navigation-v1": {"dgcrl": 5546 / 60, "naive": 5245 / 60, "reference": 1847 / 60},
+    "navigation-v1": {"dgcrl": 5546 / 60, "naive": 4182 / 60, "reference": 1847 / 60},
     "navigation-v2": {"dgcrl": 3971 / 60, "naive": 2878 / 60, "reference": 4194 / 60},
     "navigation-v3": {"dgcrl": 2178 / 60, "naive": 4196 / 60, "reference": 4346 / 60},
     "hopper": {"dgcrl": 45.2},
