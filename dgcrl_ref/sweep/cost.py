@@ -4,9 +4,9 @@ sweep's ETA.
 Full-protocol figures (50 tasks x table A.1's episodes), one thread: navigation, per version, the
 median ``wall_time_s`` (summary.json) of the committed 5-seed campaign runs
 (results/navigation-v*/campaign, 2026-12-14 to 2026-12-25, 2-vCPU Xeon and AMD EPYC hosts, most
-beside one other job). They differ by version and
-method because an episode ends at the goal, so a run costs what its episodes last: v1's DGCRL
-leaves most gated tasks unlearned (results/navigation-v1/gated-ft.md), their episodes run long.
+beside one other job). They differ by version and method because an episode ends at the goal,
+so a run costs what its episodes last: v1's DGCRL leaves most gated tasks unlearned
+(results/navigation-v1/gated-ft.md), and their episodes run long.
 MuJoCo dgcrl from the TD3 update benchmark's paper-scale estimate (hopper 45.2 min,
 half-cheetah 108.2 min, ant 146.7 min, results/README.md), taken for naive and reference too
 (the same updates per step; episodes that end early make all of them cheaper). A point with
