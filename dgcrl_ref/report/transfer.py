@@ -47,6 +47,14 @@ def _reference_of(run: Run, references: dict) -> Run | None:
     return None if run.method == REFERENCE else references.get(_key(run))
 
 
+def reference_by_run(runs: list[Run]) -> dict[tuple, Run]:
+    """:attr:`Run.key` -> the reference run its FT is measured against, for every non-reference
+    run that has one."""
+    references = _references(runs)
+    pairs = {run.key: _reference_of(run, references) for run in runs}
+    return {key: ref for key, ref in pairs.items() if ref is not None}
+
+
 def forward_transfer_by_run(runs: list[Run], ceiling: str = "shared") -> dict[tuple, np.ndarray]:
     """FT_i per run, keyed :attr:`Run.key`, for every non-reference run that has a reference;
     one entry per task finished by both.
@@ -55,12 +63,10 @@ def forward_transfer_by_run(runs: list[Run], ceiling: str = "shared") -> dict[tu
     (:func:`dgcrl_ref.metrics.forward_transfer_per_task`).
     """
     reading, shared = _READINGS[ceiling]
-    references = _references(runs)
+    by_key = {run.key: run for run in runs}
     result = {}
-    for run in runs:
-        ref = _reference_of(run, references)
-        if ref is None:
-            continue
+    for key, ref in reference_by_run(runs).items():
+        run = by_key[key]
         done = min(run.tasks_done, ref.tasks_done)
         mine, theirs = run.curves[:done], ref.curves[:done]
         same_seed = [r.curves for r in runs if (r.env, r.seed) == (run.env, run.seed)]

@@ -21,14 +21,23 @@ import numpy as np
 
 from dgcrl_ref.io import load_npz
 from dgcrl_ref.metrics import mean_over_defined
-from dgcrl_ref.report.runs import REFERENCE, load_runs
-from dgcrl_ref.report.transfer import forward_transfer_by_run
+from dgcrl_ref.report.runs import load_runs
+from dgcrl_ref.report.transfer import forward_transfer_by_run, reference_by_run
 
 ENV = "navigation-v1"
 RESETS = {"both": (), "none": (("reset", "none"),)}
 """The dgcrl runs shown, by their --reset setting: the report's variant of each (main: none)."""
 LATE = 10
 """The first episode of the 'late' part of a task (the dip is over by then on the reference)."""
+
+TITLE = """# navigation-v1: DGCRL's forward transfer by task group
+
+Made by `results/navigation/regenerate.sh` (`python results/navigation-v1/gated_ft.py` with the \
+folders of the navigation tables) from the committed runs; FT_i as in `table.md` \
+(`--ft-ceiling shared`), so each seed's row "all" is its FT there. Seeds with a committed \
+reference only; the rows "none" are the runs that reset nothing between tasks (`--reset none`).
+"""
+"""The head of gated-ft.md."""
 
 
 def groups(guide_index: np.ndarray) -> dict[str, np.ndarray]:
@@ -43,8 +52,8 @@ def groups(guide_index: np.ndarray) -> dict[str, np.ndarray]:
 
 def main(folders: list[str]) -> None:
     runs = [run for run in load_runs(folders) if run.env == ENV]
-    ft_by_run = forward_transfer_by_run(runs, "shared")
-    references = {run.seed: run for run in runs if run.method == REFERENCE and not run.variant}
+    ft_by_run, references = forward_transfer_by_run(runs, "shared"), reference_by_run(runs)
+    print(TITLE)
     print(f"| reset | seed | tasks | n | DGCRL, episodes {LATE}-99 | reference, episodes {LATE}-99 "
           "| median FT_i | mean FT_i |")
     print("|---|---:|---|---:|---:|---:|---:|---:|")
@@ -52,7 +61,7 @@ def main(folders: list[str]) -> None:
         for run in sorted(runs, key=lambda r: r.seed):
             if run.method == "dgcrl" and run.variant == variant and run.key in ft_by_run:
                 guide_index = load_npz(run.path / "results.npz")["guide_index"]
-                print_seed(reset, run.seed, run.curves, references[run.seed].curves,
+                print_seed(reset, run.seed, run.curves, references[run.key].curves,
                            ft_by_run[run.key], guide_index)
 
 

@@ -31,6 +31,4 @@ python -m dgcrl_ref report $RUNS --paper --layout ablation-reset > $N/table_abla
 python -m dgcrl_ref.report.figure $RUNS --out $N/returns
 python -m dgcrl_ref.report.curriculum $RUNS --out $N/curriculum
 G=results/navigation-v1/gated-ft.md   # navigation-v1's FT by task group, with the table's FT_i
-{ printf '# navigation-v1: DGCRL'"'"'s forward transfer by task group\n\n'
-  printf 'Made by `results/navigation/regenerate.sh` (`python results/navigation-v1/gated_ft.py` with the folders of the navigation tables) from the committed runs; FT_i as in `table.md` (`--ft-ceiling shared`), so each seed'"'"'s row "all" is its FT there. Seeds with a committed reference only; the rows "none" are the runs that reset nothing between tasks (`--reset none`).\n\n'
-  python results/navigation-v1/gated_ft.py $RUNS; } > $G.tmp && mv $G.tmp $G
+python results/navigation-v1/gated_ft.py $RUNS > $G.tmp && mv $G.tmp $G
