@@ -15,7 +15,7 @@ from dgcrl_ref import checkpoint
 from dgcrl_ref.commandline import (ArgumentParser, fraction_or_path, os_error_message, positive_int,
                                    run_command, seed)
 from dgcrl_ref.config import DEFAULTS, METHODS, RunConfig, RunError, flag, resolve_config
-from dgcrl_ref.curriculum import CURRICULA, RESETS
+from dgcrl_ref.curriculum import CURRICULA, GATED_NOISES, RESETS
 from dgcrl_ref.learner import DTYPES, NOISE_SCALES, available_backends
 from dgcrl_ref.schedule import BETA_SCHEDULES, NOISE_SCHEDULES
 from dgcrl_ref.envs.navigation import REWARD_TERMS
@@ -84,6 +84,12 @@ def run_parser() -> ArgumentParser:
                    help="guide every navigation task: the released code's loop without its gate "
                         "(a task whose best demonstration returns -25 or less otherwise trains "
                         "plain TD3); a diagnostic, --curriculum released-code only; SPEC.md section 3")
+    p.add_argument("--gated-noise", choices=GATED_NOISES,
+                   help="how a gated navigation task after a guided one explores: carried (the "
+                        "noise the released code's agent keeps from the guided task, its "
+                        "schedule's last value 0.01; the default) or initial (table A.1's 0.05, as "
+                        "the reference); a diagnostic, --curriculum released-code on navigation "
+                        "with the gate only; SPEC.md section 3")
     p.add_argument("--noise", dest="noise_schedule", choices=NOISE_SCHEDULES,
                    help="exploration noise: constant (table A.1) or schedule (0.08 - 0.07 e/E, "
                         "released navigation code); default schedule for the released code's "
@@ -115,7 +121,7 @@ def run_parser() -> ArgumentParser:
 
 
 TD3_ONLY = ("episodes", "reset", "demos", "beta_schedule", "curriculum", "noise_schedule", "noise_scale", "backend",
-            "device", "tensorboard", "navigation_gate")
+            "device", "tensorboard", "navigation_gate", "gated_noise")
 """Options of the TD3 methods that a policy-gradient method does not take (``--dtype`` it takes:
 float64, or for adaptive float32 too; :func:`dgcrl_ref.pg.config.validate`)."""
 
@@ -147,7 +153,7 @@ def _configs(args) -> list[RunConfig]:
         "tasks": args.tasks, "episodes": args.episodes, "reset": args.reset,
         "beta_schedule": args.beta_schedule, "noise_schedule": args.noise_schedule,
         "curriculum": args.curriculum, "noise_scale": args.noise_scale,
-        "navigation_gate": args.navigation_gate, "backend": args.backend, "device": args.device, "dtype": args.dtype,
+        "navigation_gate": args.navigation_gate, "gated_noise": args.gated_noise, "backend": args.backend, "device": args.device, "dtype": args.dtype,
         "hidden": tuple(args.hidden) if args.hidden else None,
     }
     if args.quick:

@@ -30,7 +30,7 @@ REPOSITORY_METHODS = ("dgcrl", "itr", "etr")
 
 _LEARNER_KEYS = {"backend", "device", "dtype", "hidden", "layer_norm", "batch_size", "buffer_size",
                  "noise_schedule", "exploration_noise", "noise_scale"}
-_GUIDE_KEYS = {"reset", "beta_schedule", "delta_h", "curriculum", "navigation_gate"}
+_GUIDE_KEYS = {"reset", "beta_schedule", "delta_h", "curriculum", "navigation_gate", "gated_noise"}
 OPTIONS_BY_METHOD = {
     "dgcrl": _LEARNER_KEYS | _GUIDE_KEYS | {"demos", "demo_fraction"},
     "naive": _LEARNER_KEYS,
@@ -53,7 +53,8 @@ FLAGS = {"beta_schedule": "--beta", "noise_schedule": "--noise", "demo_fraction"
 
 DEFAULTS = {"tasks": 50, "reset": "both", "beta_schedule": "paper", "noise_schedule": "constant",
             "demos": None, "demo_fraction": 1.0, "backend": "numpy", "device": "cpu",
-            "curriculum": "released-code", "noise_scale": DEFAULT_NOISE_SCALE, "navigation_gate": True}
+            "curriculum": "released-code", "noise_scale": DEFAULT_NOISE_SCALE, "navigation_gate": True,
+            "gated_noise": "carried"}
 """Every setting's default that does not depend on the environment (those come from
 :mod:`dgcrl_ref.presets`, table A.1): N = 50 tasks (the paper's section 5), reset both (its
 section 4), beta and noise as SPEC.md section 3 states, the NumPy backend on the CPU."""
@@ -122,6 +123,13 @@ class RunConfig:
     above -25 trains plain TD3, unguided; :data:`dgcrl_ref.released_loop.NAVIGATION_GATE`). False
     (``--no-navigation-gate``) guides every task: a diagnostic of what the gate costs, for the
     released code's loop on navigation only. Configurations saved before it existed ran the gate."""
+    gated_noise: str = "carried"
+    """How a gated navigation task after a guided one explores: "carried", with the noise the
+    released code's agent carries out of the guided task (0.01, its schedule's last value), or
+    "initial" (``--gated-noise initial``), with table A.1's 0.05 as the reference does: a
+    diagnostic of what the carried noise costs (:data:`dgcrl_ref.curriculum.GATED_NOISES`), for the
+    released code's loop on navigation with its gate. Configurations saved before it existed ran
+    "carried"."""
 
     def to_json(self, run_dir: Path | None = None) -> dict:
         """The fields as JSON; with ``run_dir``, a ``demos`` directory is written relative to
@@ -246,6 +254,11 @@ def validate(config: RunConfig) -> None:
                                        or get_preset(config.env).family != "navigation"):
         raise RunError("--no-navigation-gate applies to the released code's loop (--curriculum "
                        "released-code) on navigation, the only loop with a gate")
+    if config.gated_noise != DEFAULTS["gated_noise"] and (
+            not config.navigation_gate or config.curriculum != "released-code"
+            or get_preset(config.env).family != "navigation"):
+        raise RunError("--gated-noise applies to the released code's loop (--curriculum released-code) "
+                       "on navigation with its gate, the only loop with gated tasks")
     env = make_env(config.env)
     _check_memory(config, env)
     if config.method in REPOSITORY_METHODS:
@@ -261,7 +274,8 @@ def curriculum_config(config: RunConfig) -> CurriculumConfig:
         exploration_noise=config.exploration_noise, noise_schedule=config.noise_schedule,
         beta_schedule=config.beta_schedule, reset=config.reset,
         use_demonstrations=config.method == "dgcrl", curriculum=config.curriculum,
-        branch=get_preset(config.env).family, navigation_gate=config.navigation_gate)
+        branch=get_preset(config.env).family, navigation_gate=config.navigation_gate,
+        gated_noise=config.gated_noise)
 
 
 def schedule_defaults(env: str, method: str, curriculum: str) -> dict[str, str]:

@@ -42,6 +42,11 @@ CURRICULA = ("released-code", "per-episode", "paper")
 """The three readings of Algorithm 1 (module docstring)."""
 BRANCHES = ("navigation", "locomotion")
 """The two branches of the released code's loop (:mod:`dgcrl_ref.released_loop`)."""
+GATED_NOISES = ("carried", "initial")
+"""How a gated navigation task explores: "carried", with the noise the released code's agent
+carries out of the last guided task (its schedule's last value; SPEC.md section 3, "Gated
+navigation tasks"), or "initial", with table A.1's sigma throughout, as the reference does (a
+diagnostic of what the carried noise costs)."""
 
 
 @dataclass(frozen=True)
@@ -72,6 +77,9 @@ class CurriculumConfig:
     navigation_gate: bool = True
     """Whether the released code's loop trains a navigation task whose r_thr is not above -25 with
     plain TD3 (``released-code`` on navigation only; :data:`dgcrl_ref.released_loop.NAVIGATION_GATE`)."""
+    gated_noise: str = "carried"
+    """The exploration noise of a gated task after a guided one: "carried" (the released code's)
+    or "initial" (:data:`GATED_NOISES`)."""
     noise_unit: float = 1.0
     """The factor that turns the noise values above into fractions of the action bound: 1 when
     they are fractions already (``--noise-scale bound``), 1 / max_action when they are absolute
@@ -86,6 +94,8 @@ class CurriculumConfig:
             raise ValueError(f"unknown curriculum {self.curriculum!r}; choose from {CURRICULA}")
         if self.branch not in BRANCHES:
             raise ValueError(f"unknown branch {self.branch!r}; choose from {BRANCHES}")
+        if self.gated_noise not in GATED_NOISES:
+            raise ValueError(f"unknown gated noise {self.gated_noise!r}; choose from {GATED_NOISES}")
         schedule.beta(0, self.episodes, -1.0, self.beta_schedule)  # validates the names
         schedule.exploration_noise(0, self.episodes, self.exploration_noise, self.noise_schedule)
         if not self.noise_unit > 0:

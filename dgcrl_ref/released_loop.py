@@ -147,10 +147,12 @@ def _plain_td3_task(env, eval_env, learner, buffer, config: CurriculumConfig,
     """A navigation task below :data:`NAVIGATION_GATE`: TD3 alone for E episodes (DGTD3.py
     ``train``), with the noise the code's agent holds: ``js_train_navi`` sets it along its
     schedule and leaves its value after the last episode, so after a guided task it is that
-    value, and before any its initial sigma (DGTD3's ``action_noise`` argument, table A.1's).
-    Curve points from the deterministic actor on ``eval_env``."""
+    value, and before any its initial sigma (DGTD3's ``action_noise`` argument, table A.1's);
+    ``config.gated_noise == "initial"`` keeps the initial sigma after a guided task too (a
+    diagnostic). Curve points from the deterministic actor on ``eval_env``."""
     E = config.episodes
-    sigma = config.sigma_after_task() if guided_before else config.initial_sigma()
+    carried = guided_before and config.gated_noise == "carried"
+    sigma = config.sigma_after_task() if carried else config.initial_sigma()
     rows = trace.empty(E)
     for e in range(E):
         stats = trace.UpdateStats()

@@ -306,6 +306,35 @@ def test_the_gate_is_an_option_of_the_released_loop_on_navigation_only():
         resolve_config("navigation-v1", "reference", 6, navigation_gate=False)
 
 
+def test_the_gated_noise_is_an_option_of_the_gated_loop_only():
+    from dgcrl_ref.config import RunConfig, RunError, resolve_config
+    from dgcrl_ref.report.variants import label, variant_of
+
+    config = resolve_config("navigation-v1", "dgcrl", 6, gated_noise="initial")
+    assert config.gated_noise == "initial" and RunConfig.from_json(config.to_json()) == config
+    saved = json.loads(json.dumps(config.to_json()))  # as config.json holds it
+    assert label("dgcrl", variant_of(Path("config.json"), saved)) == "dgcrl [gated-noise=initial]"
+    carried = json.loads(json.dumps(resolve_config("navigation-v1", gated_noise="carried").to_json()))
+    assert label("dgcrl", variant_of(Path("config.json"), carried)) == "dgcrl"
+    legacy = {k: v for k, v in resolve_config("navigation-v1").to_json().items() if k != "gated_noise"}
+    assert RunConfig.from_json(legacy).gated_noise == "carried"  # runs made before the option
+    for refused in ({"curriculum": "per-episode"}, {"navigation_gate": False}):
+        with pytest.raises(RunError, match="--gated-noise applies to the released code's loop"):
+            resolve_config("navigation-v1", "dgcrl", 6, gated_noise="initial", **refused)
+    with pytest.raises(RunError, match="--gated-noise applies to the released code's loop"):
+        resolve_config("hopper", "dgcrl", 6, gated_noise="initial")
+    with pytest.raises(RunError, match="--gated-noise does not apply to --method reference"):
+        resolve_config("navigation-v1", "reference", 6, gated_noise="initial")
+    with pytest.raises(RunError, match="unknown gated noise 'loud'"):
+        resolve_config("navigation-v1", "dgcrl", 6, gated_noise="loud")
+    from dgcrl_ref import cli
+    args = cli.run_parser().parse_args(["navigation-v1", "--gated-noise", "initial"])
+    assert [c.gated_noise for c in cli._configs(args)] == ["initial"]
+    args = cli.run_parser().parse_args(["navigation-v1", "--method", "pg-naive", "--gated-noise", "initial"])
+    with pytest.raises(RunError, match="pg-naive is a policy-gradient method: it takes no --gated-noise"):
+        cli._configs(args)
+
+
 class NoiseRecorder(LinearLearner):
     """LinearLearner that remembers every exploration std it is asked for."""
 
@@ -319,18 +348,22 @@ class NoiseRecorder(LinearLearner):
         super().reset(actor, critic)
 
 
-@pytest.mark.parametrize("guided_before, expected", [(False, 0.05), (True, 0.01)])
+@pytest.mark.parametrize("guided_before, gated_noise, expected",
+                         [(False, "carried", 0.05), (True, "carried", 0.01),
+                          (False, "initial", 0.05), (True, "initial", 0.05)])
 @pytest.mark.parametrize("noise_unit", [1.0, 10.0])
-def test_a_gated_task_explores_with_the_noise_the_agent_holds(guided_before, expected, noise_unit):
+def test_a_gated_task_explores_with_the_noise_the_agent_holds(guided_before, gated_noise, expected,
+                                                               noise_unit):
     """DGTD3 starts with action_noise = 0.05 (table A.1) and js_train_navi leaves it at its
     schedule's last value, 0.08 - 0.07 = 0.01: a gated task's TD3 explores with 0.05 until a task
-    of the sequence has been guided, with 0.01 after (in the run's noise scale)."""
+    of the sequence has been guided, with 0.01 after (in the run's noise scale). The diagnostic
+    ``gated_noise="initial"`` keeps 0.05 after a guided task too."""
     env, eval_env = make_point_env(H), make_point_env(H)
     for e in (env, eval_env):
         e.unwrapped.set_task(np.array([30.0, 30.0]))  # every return far below the gate
     config = CurriculumConfig(episodes=2, delta_h=3, batch_size=8, exploration_noise=0.05,
                               curriculum="released-code", branch="navigation", noise_schedule="schedule",
-                              noise_unit=noise_unit)
+                              noise_unit=noise_unit, gated_noise=gated_noise)
     learner = NoiseRecorder(2, 2, 1.0)
     record = released_loop.learn_task(0, env, eval_env, learner, ReplayBuffer(2, 2, 100),
                                       task_repository(np.random.default_rng(0), np.array([0.5, 0.5])),

@@ -98,18 +98,23 @@ def test_each_swept_noise_scale_gets_its_reference():
     assert resolve_config(reference.env, "reference", 6, **reference.settings(Path("."))).noise_scale == "absolute"
 
 
-def test_the_navigation_gate_is_swept_on_or_off():
-    """--navigation-gate off sets every dgcrl point (not the reference, which has no curriculum);
-    on off makes two variants."""
+@pytest.mark.parametrize("flag, one, two, setting, plain, labels", [
+    ("--navigation-gate", ["off"], ["on", "off"], "navigation_gate", True,
+     ["dgcrl+navigation_gate=False", "dgcrl+navigation_gate=True"]),
+    ("--gated-noise", ["initial"], ["carried", "initial"], "gated_noise", "carried",
+     ["dgcrl+gated_noise=carried", "dgcrl+gated_noise=initial"]),
+])
+def test_the_gated_loops_diagnostics_are_swept(flag, one, two, setting, plain, labels):
+    """One value of --navigation-gate / --gated-noise sets every dgcrl point (not the reference,
+    which has no curriculum); two values make two variants."""
     args = sweep_cli._parser().parse_args(["--envs", "navigation-v1", "--methods", "dgcrl", "reference",
-                                           "--navigation-gate", "off", "--out", "x"])
+                                           flag, *one, "--out", "x"])
     points = [p for grid in sweep_cli.grids(args) for p in expand(grid)]
     configs = {p.method: resolve_config(p.env, p.method, 6, **p.settings(Path("."))) for p in points}
-    assert configs["dgcrl"].navigation_gate is False and configs["reference"].navigation_gate is True
-    args = sweep_cli._parser().parse_args(["--envs", "navigation-v1", "--navigation-gate", "on", "off",
-                                           "--no-reference", "--out", "x"])
+    assert getattr(configs["dgcrl"], setting) != plain and getattr(configs["reference"], setting) == plain
+    args = sweep_cli._parser().parse_args(["--envs", "navigation-v1", flag, *two, "--no-reference", "--out", "x"])
     points = [p for grid in sweep_cli.grids(args) for p in expand(grid)]
-    assert [p.label for p in points] == ["dgcrl+navigation_gate=False", "dgcrl+navigation_gate=True"]
+    assert [p.label for p in points] == labels
 
 
 def test_local_sweep_equals_the_runs_made_one_by_one(local_sweep, demos, tmp_path):

@@ -14,6 +14,7 @@ curriculum          curriculum   ``released-code``, or the report's ``--plain-cu
                                  (runs made before 2026-12-19 record ``per-episode``)
 navigation_gate     navigation-  ``on`` (the released code's gate; ``off``:
                     gate         ``--no-navigation-gate``)
+gated_noise         gated-noise  ``carried`` (the released code's; ``initial``: ``--gated-noise``)
 beta_schedule       beta         ``fixed`` for released-code on navigation, else ``paper``
 noise_schedule      noise        ``schedule`` for released-code dgcrl on navigation, else ``constant``
 noise_scale         noise-scale  ``absolute`` (runs made before 2026-12-21 name none: ``bound``)
@@ -62,6 +63,7 @@ PLAIN_CURRICULUM = RUN_DEFAULTS["curriculum"]
 #: config.json key -> the name a label gives it (the run command's flag), in label order.
 LABELS = {
     "reset": "reset", "demo_fraction": "demos", "curriculum": "curriculum", "navigation_gate": "navigation-gate",
+    "gated_noise": "gated-noise",
     "beta_schedule": "beta", "noise_schedule": "noise", "noise_scale": "noise-scale", "demos": "demos",
     "backend": "backend", "reward": "reward",
     "td3.dtype": "dtype", "td3.hidden": "hidden", "hidden": "hidden", "dtype": "dtype",
@@ -76,7 +78,7 @@ _TD3 = TD3Config()
 #: The defaults of resolve_config (dgcrl_ref.config.DEFAULTS), as label text; naive's reset is "none".
 DEFAULTS = {
     **{key: RUN_DEFAULTS[key] for key in ("reset", "curriculum", "beta_schedule", "noise_schedule",
-                                          "noise_scale", "demos", "backend")},
+                                          "noise_scale", "demos", "backend", "gated_noise")},
     "demo_fraction": f"{RUN_DEFAULTS['demo_fraction']:g}", "td3.dtype": _TD3.dtype,
     "td3.hidden": "x".join(map(str, _TD3.hidden)), "reward": PGConfig.reward,
     "tasks": str(RUN_DEFAULTS["tasks"]), "navigation_gate": "on",

@@ -1,7 +1,8 @@
 """``python -m dgcrl_ref sweep``: many runs, in parallel on this machine or on a Ray cluster.
 
     python -m dgcrl_ref sweep [CAMPAIGN ...] [--envs ...] [--methods ...] [--seeds ...]
-        [--reset ...] [--demos ...] [--curriculum ...] [--navigation-gate on|off ...] [--beta ...] [--noise ...]
+        [--reset ...] [--demos ...] [--curriculum ...] [--navigation-gate on|off ...]
+        [--gated-noise carried|initial ...] [--beta ...] [--noise ...]
         [--tasks N] [--episodes E] [--hidden ...] [--backend B] [--device D]
         --out DIR [--jobs N] [--engine local|ray] [--address ADDR] [--dry-run] [--retry-failed]
         [--max-failures N] [--timeout SECONDS]
@@ -27,7 +28,7 @@ from dgcrl_ref import commandline
 from dgcrl_ref.config import RunError
 from dgcrl_ref.envs.navigation import REWARD_TERMS
 from dgcrl_ref.methods import ALL_METHODS
-from dgcrl_ref.curriculum import CURRICULA, RESETS
+from dgcrl_ref.curriculum import CURRICULA, GATED_NOISES, RESETS
 from dgcrl_ref.errors import EXIT_FAILED_POINTS, EXIT_INTERRUPTED, EXIT_OK
 from dgcrl_ref.presets import PRESETS
 from dgcrl_ref.learner import NOISE_SCALES
@@ -41,7 +42,7 @@ from dgcrl_ref.sweep.points import CAMPAIGNS, Grid, Point, check, expand
 
 PROG = "python -m dgcrl_ref sweep"
 VARIANT_FLAGS = {"reset": "reset", "demos": "demos", "curriculum": "curriculum",
-                 "navigation_gate": "navigation_gate",
+                 "navigation_gate": "navigation_gate", "gated_noise": "gated_noise",
                  "beta": "beta_schedule", "noise": "noise_schedule", "noise_scale": "noise_scale"}
 """Sweep flag -> the setting whose values it sweeps."""
 GATE = {"on": True, "off": False}
@@ -84,6 +85,10 @@ def _parser() -> commandline.ArgumentParser:
                    help="dgcrl under the released code's loop on navigation: with its gate (on, the "
                         "default) or every task guided (off, a diagnostic; the run command's "
                         "--no-navigation-gate)")
+    p.add_argument("--gated-noise", nargs="+", choices=GATED_NOISES,
+                   help="dgcrl under the released code's loop on navigation: how a gated task after "
+                        "a guided one explores (carried, the default, or initial; the run command's "
+                        "--gated-noise)")
     p.add_argument("--beta", nargs="+", choices=BETA_SCHEDULES, help="rollback schedules to sweep")
     p.add_argument("--noise", nargs="+", choices=NOISE_SCHEDULES, help="exploration noise schedules to sweep")
     p.add_argument("--noise-scale", nargs="+", choices=NOISE_SCALES,
