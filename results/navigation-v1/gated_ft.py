@@ -9,7 +9,8 @@ has been guided, then the schedule's last value, 0.01. The reference (TD3 from s
 always explores with 0.05. The script splits the tasks into gated before the first guided task,
 gated after it, and guided, and prints for each the mean learning-curve point of episodes 10-99
 (DGCRL and reference) and the FT_i, for the main dgcrl runs (learner and buffer reset for every
-task) and for the runs that reset nothing (``--reset none``, the released code as committed).
+task), for the runs that reset nothing (``--reset none``, the released code as committed) and
+for the diagnostic whose gated tasks explore with 0.05 throughout (``--gated-noise initial``).
 FT_i is the report's (``--ft-ceiling shared``: one ceiling over every run of the seed under the
 folders given), so the row "all" is the seed's FT in the navigation table and the groups' means,
 weighted by their task counts, add up to it. Nothing is run or fitted; a dgcrl run without its
@@ -25,8 +26,9 @@ from dgcrl_ref.report.runs import load_runs
 from dgcrl_ref.report.transfer import forward_transfer_by_run, reference_by_run
 
 ENV = "navigation-v1"
-RESETS = {"both": (), "none": (("reset", "none"),)}
-"""The dgcrl runs shown, by their --reset setting: the report's variant of each (main: none)."""
+SHOWN = {"reset both": (), "reset none": (("reset", "none"),),
+         "gated noise 0.05": (("gated_noise", "initial"),)}
+"""The dgcrl runs shown, by the report's variant of each (the main runs: none)."""
 LATE = 10
 """The first episode of the 'late' part of a task (the dip is over by then on the reference)."""
 
@@ -35,7 +37,10 @@ TITLE = """# navigation-v1: DGCRL's forward transfer by task group
 Made by `results/navigation/regenerate.sh` (`python results/navigation-v1/gated_ft.py` with the \
 folders of the navigation tables) from the committed runs; FT_i as in `table.md` \
 (`--ft-ceiling shared`), so each seed's row "all" is its FT there. Seeds with a committed \
-reference only; the rows "none" are the runs that reset nothing between tasks (`--reset none`).
+reference only. Runs: "reset both", the main runs; "reset none", the runs that reset nothing \
+between tasks (`--reset none`); "gated noise 0.05", the main loop whose gated tasks after a guided \
+one explore with table A.1's 0.05, as the reference does, not the released code's carried 0.01 \
+(`--gated-noise initial`).
 """
 """The head of gated-ft.md."""
 
@@ -54,22 +59,22 @@ def main(folders: list[str]) -> None:
     runs = [run for run in load_runs(folders) if run.env == ENV]
     ft_by_run, references = forward_transfer_by_run(runs, "shared"), reference_by_run(runs)
     print(TITLE)
-    print(f"| reset | seed | tasks | n | DGCRL, episodes {LATE}-99 | reference, episodes {LATE}-99 "
+    print(f"| run | seed | tasks | n | DGCRL, episodes {LATE}-99 | reference, episodes {LATE}-99 "
           "| median FT_i | mean FT_i |")
     print("|---|---:|---|---:|---:|---:|---:|---:|")
-    for reset, variant in RESETS.items():
+    for shown, variant in SHOWN.items():
         for run in sorted(runs, key=lambda r: r.seed):
             if run.method == "dgcrl" and run.variant == variant and run.key in ft_by_run:
                 guide_index = load_npz(run.path / "results.npz")["guide_index"]
-                print_seed(reset, run.seed, run.curves, references[run.key].curves,
+                print_seed(shown, run.seed, run.curves, references[run.key].curves,
                            ft_by_run[run.key], guide_index)
 
 
-def print_seed(reset: str, seed: int, c: np.ndarray, b: np.ndarray, ft: np.ndarray,
+def print_seed(shown: str, seed: int, c: np.ndarray, b: np.ndarray, ft: np.ndarray,
                guide_index: np.ndarray) -> None:
     rows = [(name, m) for name, m in groups(guide_index).items() if m.any()]
     for name, m in rows + [("all", np.ones(len(c), dtype=bool))]:
-        print(f"| {reset} | {seed} | {name} | {m.sum()} | {c[m, LATE:].mean():.1f} "
+        print(f"| {shown} | {seed} | {name} | {m.sum()} | {c[m, LATE:].mean():.1f} "
               f"| {b[m, LATE:].mean():.1f} | {np.median(ft[m]):.2f} | {mean_text(ft[m])} |")
 
 

@@ -14,8 +14,10 @@ V3=results/navigation-v3
 RUNS=""
 B1=results/navigation-v1/noise-bound   # its etr carries its dgcrl run's noise-scale=bound label
 # results/navigation-v1/gate/gate-off: v1 without the released code's gate (--no-navigation-gate),
-# reported as dgcrl [navigation-gate=off].
+# reported as dgcrl [navigation-gate=off]; gate/gated-noise-initial: its gated tasks explore with
+# 0.05 after a guided one too (--gated-noise initial), dgcrl [gated-noise=initial].
 for d in results/navigation-v1/campaign $B1/nav1-main $B1/nav1-baselines results/navigation-v1/gate/gate-off \
+         results/navigation-v1/gate/gated-noise-initial \
          results/navigation-v2/campaign \
          $V3/campaign/nav3-baselines \
          $V3/campaign/nav3-main/navigation-v3/itr $V3/released-loop/nav3-faithful $V3/released-loop/nav3-reset-none \
