@@ -9,7 +9,8 @@ demonstration returns -25 or less trains plain TD3, unguided), the same loop wit
 on each task (the reference). Per run: AP over the 10 tasks (mean p_i(T)), the mean p_i(i Delta),
 forgetting (their difference), the tasks guided, the rollouts added to the repository, the mean
 learning curve, the mean FT_i against the reference (the ``own`` ceiling) and the wall time.
-A second table sets the 50-task runs of seed 6 side by side, with and without the gate.
+A second table sets the 50-task runs of seed 6 side by side: with the gate, without it, and with it
+but table A.1's exploration noise on every gated task (``--gated-noise initial``).
 """
 import json
 from pathlib import Path
@@ -60,8 +61,10 @@ def main() -> None:
 FULL_RUNS = {
     "released code's loop (the gate)": ROOT / "results/navigation-v1/campaign/nav1-main/navigation-v1/dgcrl/seed_6",
     "released code's loop, --no-navigation-gate": HERE / "gate-off/seed_6",
+    "released code's loop, --gated-noise initial": HERE / "gated-noise-initial/seed_6",
 }
-"""The 50-task runs of seed 6 (the campaign's, and the one without the gate where it is committed)."""
+"""The 50-task runs of seed 6 (the campaign's, and the diagnostics where they are committed: without
+the gate, and with the gate but table A.1's noise on every gated task)."""
 
 
 def main_full() -> None:
