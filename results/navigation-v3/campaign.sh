@@ -7,7 +7,7 @@
 # The committed campaign (results/navigation-v3/campaign/) was made before --curriculum
 # released-code became the released code's own loop: its dgcrl runs are the per-episode reading,
 # which --curriculum per-episode gives again bit for bit. The released code's loop (the default
-# now) is the last two sweeps, committed under results/navigation-v3/released-loop/.
+# now) is the last three sweeps, committed under results/navigation-v3/released-loop/.
 # Every committed navigation-v3 run was made before the default noise scale became the released
 # code's action units (2026-12-21), so each sweep names the scale they ran, --noise-scale bound.
 set -u
@@ -29,3 +29,7 @@ python -m dgcrl_ref sweep --envs navigation-v3 --methods dgcrl etr --seeds 6 14 
 # commented out), under the released loop, beside nav3-faithful's reset of both.
 python -m dgcrl_ref sweep --envs navigation-v3 --methods dgcrl --reset none --seeds 6 14 20 \
     --demos paper-level --no-reference --out $S/nav3-reset-none --noise-scale bound --jobs 2 --quiet
+# The studies under the released loop (issue #25), so that the three versions' sensitivity and
+# ablation tables compare one reading: nav3-studies above ran the per-episode one.
+python -m dgcrl_ref sweep ablation-reset sensitivity-demos --envs navigation-v3 --seeds 6 14 20 \
+    --demos paper-level --out $S/nav3-released-studies --noise-scale bound --jobs 2 --quiet
