@@ -153,7 +153,8 @@ def _configs(args) -> list[RunConfig]:
         "tasks": args.tasks, "episodes": args.episodes, "reset": args.reset,
         "beta_schedule": args.beta_schedule, "noise_schedule": args.noise_schedule,
         "curriculum": args.curriculum, "noise_scale": args.noise_scale,
-        "navigation_gate": args.navigation_gate, "gated_noise": args.gated_noise, "backend": args.backend, "device": args.device, "dtype": args.dtype,
+        "navigation_gate": args.navigation_gate, "gated_noise": args.gated_noise,
+        "backend": args.backend, "device": args.device, "dtype": args.dtype,
         "hidden": tuple(args.hidden) if args.hidden else None,
     }
     if args.quick:
