@@ -250,13 +250,11 @@ def validate(config: RunConfig) -> None:
         curriculum_config(config)
     except ValueError as err:
         raise RunError(str(err)) from err
-    if not config.navigation_gate and (config.curriculum != "released-code"
-                                       or get_preset(config.env).family != "navigation"):
+    gate_applies = config.curriculum == "released-code" and get_preset(config.env).family == "navigation"
+    if not config.navigation_gate and not gate_applies:
         raise RunError("--no-navigation-gate applies to the released code's loop (--curriculum "
                        "released-code) on navigation, the only loop with a gate")
-    if config.gated_noise != DEFAULTS["gated_noise"] and (
-            not config.navigation_gate or config.curriculum != "released-code"
-            or get_preset(config.env).family != "navigation"):
+    if config.gated_noise != DEFAULTS["gated_noise"] and not (gate_applies and config.navigation_gate):
         raise RunError("--gated-noise applies to the released code's loop (--curriculum released-code) "
                        "on navigation with its gate, the only loop with gated tasks")
     env = make_env(config.env)

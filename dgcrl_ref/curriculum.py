@@ -112,6 +112,13 @@ class CurriculumConfig:
         table A.1's sigma, whatever the schedule), as a fraction of the action bound."""
         return self.noise_unit * self.exploration_noise
 
+    def gated_sigma(self, guided_before: bool) -> float:
+        """The exploration std of a gated navigation task (:mod:`dgcrl_ref.released_loop`): the
+        initial sigma until a task of the sequence has been guided, then the one the agent carries
+        out of it, unless ``gated_noise`` is "initial"."""
+        carried = guided_before and self.gated_noise == "carried"
+        return self.sigma_after_task() if carried else self.initial_sigma()
+
     def sigma_after_task(self) -> float:
         """The exploration std the released code's agent carries out of a task (its schedule's
         value after the last episode), as a fraction of the action bound."""

@@ -151,8 +151,7 @@ def _plain_td3_task(env, eval_env, learner, buffer, config: CurriculumConfig,
     ``config.gated_noise == "initial"`` keeps the initial sigma after a guided task too (a
     diagnostic). Curve points from the deterministic actor on ``eval_env``."""
     E = config.episodes
-    carried = guided_before and config.gated_noise == "carried"
-    sigma = config.sigma_after_task() if carried else config.initial_sigma()
+    sigma = config.gated_sigma(guided_before)
     rows = trace.empty(E)
     for e in range(E):
         stats = trace.UpdateStats()

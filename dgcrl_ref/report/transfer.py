@@ -20,6 +20,8 @@ finished by both; the curves that form a shared ceiling are every run's finished
 """
 from __future__ import annotations
 
+from collections.abc import Iterator
+
 import numpy as np
 
 from dgcrl_ref import metrics
@@ -37,22 +39,21 @@ def _key(run: Run) -> tuple[str, int, str | None, int, int]:
     return run.env, run.seed, run.setting(NOISE_SCALE), run.tasks, run.curves.shape[1]
 
 
-def _references(runs: list[Run]) -> dict[tuple[str, int, str | None, int, int], Run]:
-    return {_key(r): r for r in runs if r.method == REFERENCE}
-
-
-def _reference_of(run: Run, references: dict) -> Run | None:
-    """The reference run of ``run``'s env, seed and noise scale (the default's for a method
-    without a learner) started for the same tasks and episodes."""
-    return None if run.method == REFERENCE else references.get(_key(run))
+def _paired(runs: list[Run]) -> Iterator[tuple[Run, Run]]:
+    """(run, its reference) for every non-reference run that has one: the reference run of its
+    env, seed and noise scale (the default's for a method without a learner) started for the same
+    tasks and episodes."""
+    references = {_key(r): r for r in runs if r.method == REFERENCE}
+    for run in runs:
+        ref = None if run.method == REFERENCE else references.get(_key(run))
+        if ref is not None:
+            yield run, ref
 
 
 def reference_by_run(runs: list[Run]) -> dict[tuple, Run]:
     """:attr:`Run.key` -> the reference run its FT is measured against, for every non-reference
     run that has one."""
-    references = _references(runs)
-    pairs = {run.key: _reference_of(run, references) for run in runs}
-    return {key: ref for key, ref in pairs.items() if ref is not None}
+    return {run.key: ref for run, ref in _paired(runs)}
 
 
 def forward_transfer_by_run(runs: list[Run], ceiling: str = "shared") -> dict[tuple, np.ndarray]:
@@ -63,10 +64,8 @@ def forward_transfer_by_run(runs: list[Run], ceiling: str = "shared") -> dict[tu
     (:func:`dgcrl_ref.metrics.forward_transfer_per_task`).
     """
     reading, shared = _READINGS[ceiling]
-    by_key = {run.key: run for run in runs}
     result = {}
-    for key, ref in reference_by_run(runs).items():
-        run = by_key[key]
+    for run, ref in _paired(runs):
         done = min(run.tasks_done, ref.tasks_done)
         mine, theirs = run.curves[:done], ref.curves[:done]
         same_seed = [r.curves for r in runs if (r.env, r.seed) == (run.env, run.seed)]
@@ -81,12 +80,10 @@ def forward_transfer_by_run(runs: list[Run], ceiling: str = "shared") -> dict[tu
 def shared_ceiling_sets(runs: list[Run]) -> dict[str, dict[int, tuple[str, ...]]]:
     """With ``shared``: env -> seed -> the labels of the runs whose curves formed that seed's
     ceiling. Only (env, seed) pairs where some run has an FT (a matching reference) appear."""
-    references = _references(runs)
     sets: dict[str, dict[int, tuple[str, ...]]] = {}
-    for run in runs:
-        if _reference_of(run, references) is not None:
-            labels = sorted(r.label for r in runs if (r.env, r.seed) == (run.env, run.seed))
-            sets.setdefault(run.env, {})[run.seed] = tuple(labels)
+    for run, _ in _paired(runs):
+        labels = sorted(r.label for r in runs if (r.env, r.seed) == (run.env, run.seed))
+        sets.setdefault(run.env, {})[run.seed] = tuple(labels)
     return sets
 
 
