@@ -6,7 +6,7 @@ from gymnasium.wrappers import TimeLimit
 from dgcrl_ref.learner import TD3Config
 
 
-def _distance(states, goal):
+def distance(states, goal):
     """||s - g|| with one formula for a single state and a batch (bit-identical rows)."""
     delta = states - goal
     return np.sqrt(delta[..., 0] ** 2 + delta[..., 1] ** 2)
@@ -34,7 +34,7 @@ class PointEnv(gym.Env):
     def step(self, action):
         self.episodes[-1].append(np.array(action))
         self.s = self.s + np.clip(action, -1, 1)
-        d = _distance(self.s, self.goal)
+        d = distance(self.s, self.goal)
         return self.s.copy(), -float(d), bool(d < 0.05), False, {}
 
 
@@ -46,7 +46,7 @@ class BatchedPointEnv(PointEnv):
 
     def step_batch(self, states, actions):
         next_states = states + np.clip(actions, -1, 1)
-        d = _distance(next_states, self.goal)
+        d = distance(next_states, self.goal)
         return next_states, -d, d < 0.05, {}
 
 

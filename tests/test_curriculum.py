@@ -1,7 +1,7 @@
 """Invariants of the curriculum loop (Algorithm 1), on a toy environment and a toy learner."""
 import numpy as np
 import pytest
-from fakes import LinearLearner, make_point_env
+from fakes import LinearLearner, distance, make_point_env
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -86,7 +86,7 @@ def _replayed_return(env, k):
     s, rewards = np.zeros(2), []
     for a in actions:
         s = s + np.clip(a, -1, 1)
-        rewards.append(-float(np.sqrt((s[0] - env.goal[0]) ** 2 + (s[1] - env.goal[1]) ** 2)))
+        rewards.append(-float(distance(s, env.goal)))  # the env's own formula, to the last bit
     return float(np.array(rewards).sum())
 
 
