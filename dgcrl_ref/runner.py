@@ -217,7 +217,7 @@ class _Run:
 
         if self.eval_env is not None:
             self.eval_env.unwrapped.set_task(self.tasks[i])
-            guided_before = bool((self.arrays["guide_index"][:i] >= 0).any())
+            guided_before = bool(trace.tasks_guided(self.arrays["guide_index"][:i]).any())
             return released_loop.learn_task(i, self.env, self.eval_env, self.learner, self.buffer,
                                             self.repository, self.curriculum, self.batch_rng, on_episode,
                                             guided_before=guided_before)

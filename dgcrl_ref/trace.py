@@ -49,6 +49,12 @@ FIELDS: dict[str, Field] = {
 """Every trace field: its type, its value before the episode, and what it holds."""
 
 
+def tasks_guided(guide_index: np.ndarray) -> np.ndarray:
+    """Per task (a row of ``guide_index``, shape (tasks, episodes)): did any episode follow a
+    guide? A task the released loop's navigation gate leaves unguided has -1 throughout."""
+    return (guide_index >= 0).any(axis=1)
+
+
 def empty(*shape: int) -> dict[str, np.ndarray]:
     """Trace arrays of ``shape`` ((episodes,) for one task, (tasks, episodes) for a run)."""
     return {name: np.full(shape, f.fill, dtype=f.dtype) for name, f in FIELDS.items()}

@@ -139,3 +139,11 @@ def test_tensorboard_gets_the_trace_scalars(tmp_path, demos):
         tags |= {value.tag for value in event.summary.value}
         offset += 16 + length
     assert {f"trace/{name}" for name in ("learning_curves", "horizons", "critic_loss")} <= tags
+
+
+def test_a_task_is_guided_when_any_episode_followed_a_guide():
+    guide_index = np.full((3, 4), -1)
+    guide_index[1, 3] = 0          # a guide in the task's last episode only
+    guide_index[2] = [5, 5, -1, -1]
+    assert trace.tasks_guided(guide_index).tolist() == [False, True, True]
+    assert trace.tasks_guided(guide_index[:0]).shape == (0,)

@@ -24,6 +24,7 @@ from dgcrl_ref.io import load_npz
 from dgcrl_ref.metrics import mean_over_defined
 from dgcrl_ref.report.runs import load_runs
 from dgcrl_ref.report.transfer import forward_transfer_by_run, reference_by_run
+from dgcrl_ref.trace import tasks_guided
 
 ENV = "navigation-v1"
 SHOWN = {"reset both": (), "reset none": (("reset", "none"),),
@@ -47,8 +48,8 @@ one explore with table A.1's 0.05, as the reference does, not the released code'
 
 def groups(guide_index: np.ndarray) -> dict[str, np.ndarray]:
     """The three task groups; a task is guided when any of its episodes followed a guide (the
-    runner's own test of ``guided_before``, which sets the gated tasks' noise)."""
-    guided = (guide_index >= 0).any(axis=1)
+    test the runner's ``guided_before`` makes, which sets the gated tasks' noise)."""
+    guided = tasks_guided(guide_index)
     before = np.zeros_like(guided)
     before[: int(np.argmax(guided)) if guided.any() else len(guided)] = True
     return {"gated, before the first guided task": before,

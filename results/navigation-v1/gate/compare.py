@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from dgcrl_ref import metrics
+from dgcrl_ref import metrics, trace
 
 ROOT = Path(__file__).resolve().parents[3]
 HERE = Path(__file__).resolve().parent
@@ -37,7 +37,7 @@ def load(run_dir: Path) -> dict:
 
 def guided(run: dict) -> int:
     """Tasks with a guide in any episode (a gated task has none: guide_index -1 throughout)."""
-    return int(np.sum(np.any(run["guide_index"] >= 0, axis=1)))
+    return int(np.sum(trace.tasks_guided(run["guide_index"])))
 
 
 def main() -> None:
