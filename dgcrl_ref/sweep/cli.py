@@ -118,7 +118,9 @@ def _parser() -> commandline.ArgumentParser:
     p.add_argument("--max-failures", type=_count, default=0, metavar="N",
                    help="run a failed point again, from its checkpoint, up to N more times (default 0)")
     p.add_argument("--timeout", type=commandline.positive_float, metavar="SECONDS",
-                   help="stop a point running longer than this, as failed (default: no limit)")
+                   help="stop a point running longer than this, as failed, counted from its "
+                        "submission (on a Ray cluster with fewer free CPUs than --jobs, time "
+                        "queued counts; default: no limit)")
     p.add_argument("--quiet", action="store_true", help="no progress display")
     return p
 
