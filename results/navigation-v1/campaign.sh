@@ -15,8 +15,12 @@ python -m dgcrl_ref sweep --envs navigation-v$V --methods reference naive --seed
     --out $S/nav$V-baselines --jobs 2 --quiet
 python -m dgcrl_ref sweep --envs navigation-v$V --methods dgcrl itr etr --seeds 6 14 20 202 405 \
     --demos paper-level --no-reference --out $S/nav$V-main --jobs 2 --quiet
-python -m dgcrl_ref sweep ablation-reset sensitivity-demos curriculum --envs navigation-v$V \
+# The studies in two sweeps, so that two one-job drivers can run them side by side (two drivers
+# cannot share a folder): the reset ablation and the curriculum study; the sensitivity study.
+python -m dgcrl_ref sweep ablation-reset curriculum --envs navigation-v$V \
     --seeds 6 14 20 --demos paper-level --out $S/nav$V-studies --jobs 2 --quiet
+python -m dgcrl_ref sweep sensitivity-demos --envs navigation-v$V \
+    --seeds 6 14 20 --demos paper-level --out $S/nav$V-studies-b --jobs 2 --quiet
 # Nothing reset between tasks: the setting the released code ran (its reset calls are commented out).
 python -m dgcrl_ref sweep --envs navigation-v$V --methods dgcrl --reset none --seeds 6 14 20 \
     --demos paper-level --no-reference --out $S/nav$V-reset-none --jobs 2 --quiet
