@@ -36,3 +36,18 @@ def test_every_sweep_of_a_campaign_is_valid(script, tmp_path):
     # a dry run ends with "N points, about X core-hours": one line per sweep that was valid
     assert done.stdout.count(" core-hours (one BLAS thread each") == sweeps_started(script) >= 1, done.stdout
     assert not list((tmp_path / "sweeps").rglob("config.json"))  # nothing ran
+
+
+@pytest.mark.parametrize("machine, pinned", [("x86_64", True), ("aarch64", False)])
+def test_the_avx2_pin_is_set_on_x86_64_only(machine, pinned, tmp_path):
+    shim = tmp_path / "bin"
+    shim.mkdir()
+    (shim / "uname").write_text(f"#!/bin/sh\necho {machine}\n")
+    (shim / "uname").chmod(0o755)
+    env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
+    env["PATH"] = f"{shim}{os.pathsep}{env['PATH']}"
+    done = subprocess.run(["bash", "-c", '. results/avx2-bits.sh; echo "[$OPENBLAS_CORETYPE]"'],
+                          cwd=ROOT, env=env, capture_output=True, text=True, timeout=30)
+    assert done.returncode == 0
+    assert done.stdout.strip() == ("[Haswell]" if pinned else "[]")
+    assert ("cannot have the committed runs' bits" in done.stderr) is not pinned
