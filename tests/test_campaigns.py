@@ -23,13 +23,19 @@ def sweeps_started(script: Path) -> int:
     return text.count("-m dgcrl_ref sweep") + sum(sweeps_started((script.parent / h).resolve()) for h in handed)
 
 
-@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.relative_to(ROOT / "results").as_posix())
-def test_every_sweep_of_a_campaign_is_valid(script, tmp_path):
+def path_with_shim(tmp_path, command: str, script: str, environ: dict) -> str:
+    """A PATH whose first folder holds an executable ``command`` running ``script`` (sh)."""
     shim = tmp_path / "bin"
     shim.mkdir()
-    (shim / "python").write_text(f'#!/bin/sh\nexec "{sys.executable}" "$@" --dry-run\n')
-    (shim / "python").chmod(0o755)
-    env = {**os.environ, "PATH": f"{shim}{os.pathsep}{os.environ['PATH']}", "SWEEPS": str(tmp_path / "sweeps")}
+    (shim / command).write_text(f"#!/bin/sh\n{script}\n")
+    (shim / command).chmod(0o755)
+    return f"{shim}{os.pathsep}{environ['PATH']}"
+
+
+@pytest.mark.parametrize("script", SCRIPTS, ids=lambda p: p.parent.relative_to(ROOT / "results").as_posix())
+def test_every_sweep_of_a_campaign_is_valid(script, tmp_path):
+    env = {**os.environ, "SWEEPS": str(tmp_path / "sweeps"),
+           "PATH": path_with_shim(tmp_path, "python", f'exec "{sys.executable}" "$@" --dry-run', os.environ)}
     done = subprocess.run(["bash", str(script)], cwd=ROOT, env=env, capture_output=True, text=True,
                           timeout=300)
     assert done.returncode == 0 and not done.stderr.strip(), done.stderr
@@ -40,12 +46,8 @@ def test_every_sweep_of_a_campaign_is_valid(script, tmp_path):
 
 @pytest.mark.parametrize("machine, pinned", [("x86_64", True), ("aarch64", False)])
 def test_the_avx2_pin_is_set_on_x86_64_only(machine, pinned, tmp_path):
-    shim = tmp_path / "bin"
-    shim.mkdir()
-    (shim / "uname").write_text(f"#!/bin/sh\necho {machine}\n")
-    (shim / "uname").chmod(0o755)
     env = {k: v for k, v in os.environ.items() if k not in ("OPENBLAS_CORETYPE", "NPY_DISABLE_CPU_FEATURES")}
-    env["PATH"] = f"{shim}{os.pathsep}{env['PATH']}"
+    env["PATH"] = path_with_shim(tmp_path, "uname", f"echo {machine}", env)
     done = subprocess.run(["bash", "-c", '. results/avx2-bits.sh; echo "[$OPENBLAS_CORETYPE]"'],
                           cwd=ROOT, env=env, capture_output=True, text=True, timeout=30)
     assert done.returncode == 0
