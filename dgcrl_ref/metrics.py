@@ -60,6 +60,30 @@ def end_of_task_performance(p_end_of_task, curves, reading: str = "evaluation") 
     raise ValueError(f"reading must be one of {FORGETTING_READINGS}, got {reading!r}")
 
 
+#: Readings of p_i(T) in AP and the forgetting: the evaluation after the last task (the paper's
+#: definition, section 5), or the first point of task i's learning curve, the policy the method
+#: brings to task i before training on it: the LLIRL code records learning curves only, and the
+#: paper's Robust Policy, Adaptive and MAML rows follow this reading (SPEC.md, "Policy-gradient
+#: learners of the paper's baselines").
+FINAL_READINGS = ("evaluation", "first-episode")
+
+
+def final_performance(p_final, curves, reading: str = "evaluation") -> np.ndarray:
+    """p_i(T), shape (N,), under ``reading`` (:data:`FINAL_READINGS`).
+
+    ``"evaluation"``: ``p_final[i]``, the agent held after the last task evaluated on task i.
+    ``"first-episode"``: ``curves[i, 0]``, the first point of task i's learning curve.
+    """
+    final = finite_array(p_final, "p_final", 1)
+    first = finite_array(curves, "curves", 2)[:, 0]
+    _same_shape(final, first, "p_final and the curves' first column")
+    if reading == "evaluation":
+        return final
+    if reading == "first-episode":
+        return first
+    raise ValueError(f"reading must be one of {FINAL_READINGS}, got {reading!r}")
+
+
 def forgetting_per_task(p_end_of_task, p_final) -> np.ndarray:
     """Per-task forgetting F_i = p_i(i Delta) - p_i(T), shape (N,); negative means improvement.
 

@@ -34,6 +34,17 @@ def test_end_of_task_readings():
         metrics.end_of_task_performance(evaluated[:1], curves, "last-episode")
 
 
+def test_final_performance_readings():
+    curves = np.array([[1.0, 4.0], [3.0, -1.0]])
+    evaluated = np.array([5.0, 6.0])
+    np.testing.assert_array_equal(metrics.final_performance(evaluated, curves), evaluated)
+    np.testing.assert_array_equal(metrics.final_performance(evaluated, curves, "first-episode"), [1.0, 3.0])
+    with pytest.raises(ValueError, match="reading"):
+        metrics.final_performance(evaluated, curves, "last-episode")
+    with pytest.raises(ValueError, match="same shape"):
+        metrics.final_performance(evaluated[:1], curves, "first-episode")
+
+
 def test_forgetting_hand_computed_and_negative():
     end, final = [-5.0, -8.0, -2.0], [-7.0, -4.0, -2.0]
     np.testing.assert_allclose(metrics.forgetting_per_task(end, final), [2.0, -4.0, 0.0])

@@ -177,6 +177,25 @@ def test_forgetting_readings(tmp_path):
     assert values["last-episode"] == pytest.approx(-1.5)
 
 
+def test_final_readings(tmp_path):
+    # p_i(T) evaluated 0.5 below p_i(i Delta), the curves' last point: under --final
+    # first-episode, AP is the runs' mean first point and F_i the gain within the task.
+    for seed in SEEDS:
+        write_run(tmp_path / "runs", "navigation-v1", "dgcrl", seed, forgetting=0.5)
+    runs = load(tmp_path, "runs")
+    first = [r.curves[:, 0].mean() for r in runs]
+    gain = [(r.curves[:, -1] - r.curves[:, 0]).mean() for r in runs]
+    values = {}
+    for reading in ("evaluation", "first-episode"):
+        code, text = run_report(tmp_path, tmp_path / "runs", "--format", "csv", "--final", reading)
+        values[reading] = csv_rows(text)[("navigation-v1", "dgcrl")]
+    assert float(values["evaluation"]["forgetting"]) == pytest.approx(0.5)
+    assert float(values["first-episode"]["ap"]) == pytest.approx(stats.iqm(np.array(first)[:, None]))
+    assert float(values["first-episode"]["forgetting"]) == pytest.approx(stats.iqm(np.array(gain)[:, None]))
+    assert values["first-episode"]["ft"] == values["evaluation"]["ft"]
+    assert "--final" in values["first-episode"]["unit"] and "--final" not in values["evaluation"]["unit"]
+
+
 def expected_ft(runs, method, ceiling):
     """IQM over seeds of the runs' mean FT_i, straight from dgcrl_ref.metrics."""
     ref = {r.seed: r for r in by_method(runs, "reference")}

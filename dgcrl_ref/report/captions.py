@@ -5,7 +5,7 @@ from __future__ import annotations
 from dgcrl_ref.report.cells import Row
 from dgcrl_ref.report.improvement import CANDIDATE
 from dgcrl_ref.report.rows import Report
-from dgcrl_ref.report.settings import CONFIDENCE, FORGETTING_READINGS, FT_CEILINGS, Settings
+from dgcrl_ref.report.settings import CONFIDENCE, FINAL_READINGS, FORGETTING_READINGS, FT_CEILINGS, Settings
 from dgcrl_ref.report.text import PAPER_LABEL, counted
 
 
@@ -25,10 +25,17 @@ def _plain_text(settings: Settings) -> str:
         f" Plain dgcrl rows: --curriculum {plain} (--plain-curriculum).")
 
 
+def _final_text(settings: Settings) -> str:
+    final = settings.final
+    return "" if final == Settings.final else (
+        f" p_i(T) of AP and forgetting ({final}, --final): {FINAL_READINGS[final]}.")
+
+
 def unit_line(report: Report) -> str:
     """What one score is, what is aggregated and how the interval is drawn (and --seeds,
-    --plain-curriculum)."""
-    return _unit_text(report) + _seeds_text(report.settings) + _plain_text(report.settings)
+    --plain-curriculum, --final)."""
+    s = report.settings
+    return _unit_text(report) + _seeds_text(s) + _plain_text(s) + _final_text(s)
 
 
 def _unit_text(report: Report) -> str:

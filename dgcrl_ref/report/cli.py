@@ -17,7 +17,7 @@ from dgcrl_ref.report.plots import MAX_PLOT_POINTS, plot_returns
 from dgcrl_ref.report.rows import build_report
 from dgcrl_ref.report.sweeps import missing_points
 from dgcrl_ref.report.runs import ReportError, Run, groups, load_runs
-from dgcrl_ref.report.settings import FORGETTING_READINGS, FT_CEILINGS, LAYOUTS, UNITS, Settings
+from dgcrl_ref.report.settings import FINAL_READINGS, FORGETTING_READINGS, FT_CEILINGS, LAYOUTS, UNITS, Settings
 from dgcrl_ref.report.tables import FORMATTERS
 
 PROG = "python -m dgcrl_ref report"
@@ -45,6 +45,8 @@ def _parser() -> commandline.ArgumentParser:
                    help="max(A, AUC^b) of FT: " + _choices_help(FT_CEILINGS, defaults.ft_ceiling))
     p.add_argument("--forgetting", choices=list(FORGETTING_READINGS), default=defaults.forgetting,
                    help="p_i(i Delta) of F_i: " + _choices_help(FORGETTING_READINGS, defaults.forgetting))
+    p.add_argument("--final", choices=list(FINAL_READINGS), default=defaults.final,
+                   help="p_i(T) of AP and F_i: " + _choices_help(FINAL_READINGS, defaults.final))
     p.add_argument("--layout", choices=list(LAYOUTS), default=defaults.layout,
                    help=_choices_help(LAYOUTS, defaults.layout))
     p.add_argument("--paper", action="store_true",
@@ -141,7 +143,7 @@ def _write(args, table: str, runs: list[Run], plots: bool) -> None:
 
 def _run(argv) -> int:
     args = _parser().parse_args(argv)
-    settings = Settings(args.unit, args.reps, args.seed, args.ft_ceiling, args.forgetting,
+    settings = Settings(args.unit, args.reps, args.seed, args.ft_ceiling, args.forgetting, args.final,
                         args.layout, args.paper, tuple(args.seeds), args.plain_curriculum)
     _check_output(args.out, "--out", folder=False)
     _check_output(args.plot_dir, "--plot-dir", folder=True)

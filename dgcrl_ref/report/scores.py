@@ -1,7 +1,8 @@
 """Per-task values of each run and the score matrices they form under ``--unit``.
 
 Per run (paper, section 5): AP values p_i(T); forgetting F_i = p_i(i Delta) - p_i(T) with
-p_i(i Delta) read as ``--forgetting`` says; FT_i from :mod:`dgcrl_ref.report.transfer`.
+p_i(i Delta) read as ``--forgetting`` says and p_i(T) as ``--final`` says; FT_i from
+:mod:`dgcrl_ref.report.transfer`.
 
 Score matrices (rows = runs, as rliable's (runs, tasks)):
 
@@ -39,8 +40,8 @@ def per_task_scores(runs: list[Run], settings: Settings) -> dict[tuple, dict[str
         result[run.key] = {"ft": ft[run.key]} if run.key in ft else {}
         if run.finished:
             end = metrics.end_of_task_performance(run.p_end_of_task, run.curves, settings.forgetting)
-            result[run.key].update(ap=run.p_final,
-                                   forgetting=metrics.forgetting_per_task(end, run.p_final))
+            final = metrics.final_performance(run.p_final, run.curves, settings.final)
+            result[run.key].update(ap=final, forgetting=metrics.forgetting_per_task(end, final))
     return result
 
 

@@ -1,5 +1,5 @@
-"""What the report computes and shows: the aggregation unit, the FT ceiling, the forgetting
-reading, the table layout and whether the paper's values stand beside ours.
+"""What the report computes and shows: the aggregation unit, the FT ceiling, the readings of
+p_i(i Delta) and p_i(T), the table layout and whether the paper's values stand beside ours.
 
 Each option's choices with the sentence that the tables or the help print about it (SPEC section 4).
 """
@@ -29,6 +29,12 @@ FORGETTING_READINGS = {
     "evaluation": "the evaluation right after task i (p_end_of_task)",
     "last-episode": "the last point of task i's learning curve (the authors' code)",
 }
+#: Readings of p_i(T), as :data:`dgcrl_ref.metrics.FINAL_READINGS`.
+FINAL_READINGS = {
+    "evaluation": "the evaluation of the agent held after the last task (p_final)",
+    "first-episode": ("the first point of task i's learning curve, the policy the method brings "
+                      "to task i (the reading the paper's Robust Policy, Adaptive and MAML rows follow)"),
+}
 
 #: --layout: the methods table, or one of the paper's tables (dgcrl_ref.report.layouts).
 LAYOUTS = {
@@ -50,6 +56,8 @@ class Settings:
     seed: int = 0
     ft_ceiling: str = "shared"
     forgetting: str = "evaluation"
+    #: The reading of p_i(T) in AP and the forgetting (FINAL_READINGS).
+    final: str = "evaluation"
     layout: str = "methods"
     #: Show the paper's published values beside ours (dgcrl_ref.report.paper).
     paper: bool = False
@@ -61,7 +69,7 @@ class Settings:
 
     def __post_init__(self) -> None:
         for name, choices in (("unit", UNITS), ("ft_ceiling", FT_CEILINGS),
-                              ("forgetting", FORGETTING_READINGS), ("layout", LAYOUTS),
+                              ("forgetting", FORGETTING_READINGS), ("final", FINAL_READINGS), ("layout", LAYOUTS),
                               ("plain_curriculum", CURRICULA)):
             if getattr(self, name) not in choices:
                 raise ValueError(f"{name} must be one of {', '.join(choices)}, got {getattr(self, name)!r}")

@@ -57,9 +57,10 @@ def readings(run: Path) -> dict[str, np.ndarray]:
     """The run's per-task scores under both readings (the report takes each run's mean)."""
     stored = load_npz(run / "results.npz")
     curves, p_end, p_final = stored["learning_curves"], stored["p_end_of_task"], stored["p_final"]
+    first = metrics.final_performance(p_final, curves, "first-episode")
+    last = metrics.end_of_task_performance(p_end, curves, "last-episode")
     return {"AP, evaluation": p_final, "forgetting, evaluation": metrics.forgetting_per_task(p_end, p_final),
-            "AP, curve": curves[:, 0],
-            "forgetting, curve": metrics.forgetting_per_task(curves[:, -1], curves[:, 0])}
+            "AP, curve": first, "forgetting, curve": metrics.forgetting_per_task(last, first)}
 
 
 def main() -> None:
