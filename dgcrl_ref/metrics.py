@@ -44,20 +44,24 @@ def average_performance(p_final) -> float:
 FORGETTING_READINGS = ("evaluation", "last-episode")
 
 
+def _evaluated_or_curve_point(evaluated, name: str, curves, column: int, readings: tuple[str, str],
+                              reading: str) -> np.ndarray:
+    """``evaluated`` (shape (N,)) under ``readings[0]``, the curves' ``column`` under ``readings[1]``."""
+    values = finite_array(evaluated, name, 1)
+    point = finite_array(curves, "curves", 2)[:, column]
+    _same_shape(values, point, f"{name} and the curves' {'first' if column == 0 else 'last'} column")
+    if reading not in readings:
+        raise ValueError(f"reading must be one of {readings}, got {reading!r}")
+    return values if reading == readings[0] else point
+
+
 def end_of_task_performance(p_end_of_task, curves, reading: str = "evaluation") -> np.ndarray:
     """p_i(i Delta), shape (N,), under ``reading`` (:data:`FORGETTING_READINGS`).
 
     ``"evaluation"``: ``p_end_of_task[i]``, the agent (with its repository) evaluated right after
     task i. ``"last-episode"``: ``curves[i, -1]``, the last point of task i's learning curve.
     """
-    end = finite_array(p_end_of_task, "p_end_of_task", 1)
-    last = finite_array(curves, "curves", 2)[:, -1]
-    _same_shape(end, last, "p_end_of_task and the curves' last column")
-    if reading == "evaluation":
-        return end
-    if reading == "last-episode":
-        return last
-    raise ValueError(f"reading must be one of {FORGETTING_READINGS}, got {reading!r}")
+    return _evaluated_or_curve_point(p_end_of_task, "p_end_of_task", curves, -1, FORGETTING_READINGS, reading)
 
 
 #: Readings of p_i(T) in AP and the forgetting: the evaluation after the last task (the paper's
@@ -74,14 +78,7 @@ def final_performance(p_final, curves, reading: str = "evaluation") -> np.ndarra
     ``"evaluation"``: ``p_final[i]``, the agent held after the last task evaluated on task i.
     ``"first-episode"``: ``curves[i, 0]``, the first point of task i's learning curve.
     """
-    final = finite_array(p_final, "p_final", 1)
-    first = finite_array(curves, "curves", 2)[:, 0]
-    _same_shape(final, first, "p_final and the curves' first column")
-    if reading == "evaluation":
-        return final
-    if reading == "first-episode":
-        return first
-    raise ValueError(f"reading must be one of {FINAL_READINGS}, got {reading!r}")
+    return _evaluated_or_curve_point(p_final, "p_final", curves, 0, FINAL_READINGS, reading)
 
 
 def forgetting_per_task(p_end_of_task, p_final) -> np.ndarray:
