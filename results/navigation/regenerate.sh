@@ -35,3 +35,5 @@ python -m dgcrl_ref.report.figure $RUNS --out $N/returns
 python -m dgcrl_ref.report.curriculum $RUNS --out $N/curriculum
 G=results/navigation-v1/gated-ft.md   # navigation-v1's FT by task group, with the table's FT_i
 python results/navigation-v1/gated_ft.py $RUNS > $G.tmp && mv $G.tmp $G
+F=$N/few-tasks.md   # how few tasks make the differences in AP between runs
+python results/navigation/few_tasks.py $RUNS > $F.tmp && mv $F.tmp $F
