@@ -182,7 +182,8 @@ def test_final_readings(tmp_path):
     # first-episode, AP is the runs' mean first point and F_i the gain within the task.
     for seed in SEEDS:
         write_run(tmp_path / "runs", "navigation-v1", "dgcrl", seed, forgetting=0.5)
-    runs = load(tmp_path, "runs")
+        write_run(tmp_path / "runs", "navigation-v1", "reference", seed)
+    runs = by_method(load(tmp_path, "runs"), "dgcrl")
     first = [r.curves[:, 0].mean() for r in runs]
     gain = [(r.curves[:, -1] - r.curves[:, 0]).mean() for r in runs]
     values = {}
@@ -192,7 +193,7 @@ def test_final_readings(tmp_path):
     assert float(values["evaluation"]["forgetting"]) == pytest.approx(0.5)
     assert float(values["first-episode"]["ap"]) == pytest.approx(stats.iqm(np.array(first)[:, None]))
     assert float(values["first-episode"]["forgetting"]) == pytest.approx(stats.iqm(np.array(gain)[:, None]))
-    assert values["first-episode"]["ft"] == values["evaluation"]["ft"]
+    assert values["first-episode"]["ft"] == values["evaluation"]["ft"] != ""  # FT reads no p_i(T)
     assert "--final" in values["first-episode"]["unit"] and "--final" not in values["evaluation"]["unit"]
 
 
