@@ -9,10 +9,11 @@ Two tables, nothing run or fitted:
    rows) of every navigation version: AP = mean_i p_i(T), and the tasks where the seed's p_i(T)
    lies furthest from that task's median over the seeds, with their share of AP (the sum of
    their departures divided by N).
-2. **The tasks no run guides**, per version: the tasks that the released code's navigation gate
-   leaves unguided in every dgcrl run of the env (every variant; a task is guided when any of its
-   episodes followed a guide, ``trace.tasks_guided``), and for each run its p_i(i Delta) and
-   p_i(T) there, its AP and forgetting, and both without those tasks.
+2. **The tasks no main run guides**, per version: the tasks that the released code's
+   navigation gate leaves unguided in every plain dgcrl run of the env (a task is guided when any
+   of its episodes followed a guide, ``trace.tasks_guided``), and, when they are at most
+   :data:`SHOWN`, every dgcrl run's (every variant's) p_i(i Delta) and p_i(T) there, its AP and
+   forgetting, and both without those tasks.
 """
 import sys
 
@@ -25,7 +26,8 @@ from dgcrl_ref.report.variants import label
 from dgcrl_ref.trace import tasks_guided
 
 SHOWN = 3
-"""How many of a seed's largest departures from the task medians table 1 lists."""
+"""How many of a seed's largest departures from the task medians table 1 lists, and the most
+never-guided tasks table 2 lists values for."""
 
 TITLE = """# How few tasks make the differences between navigation DGCRL runs
 
@@ -64,18 +66,24 @@ def departures_table(runs: list[Run], envs: list[str]) -> None:
 
 
 def unguided_table(runs: list[Run], envs: list[str]) -> None:
-    print("\n## The tasks no run guides\n")
+    print("\n## The tasks no main run guides\n")
     for env in envs:
         every = dgcrl_runs(runs, env, plain_only=False)
         if not every:
             continue
         guided = {r.key: tasks_guided(load_npz(r.path / "results.npz")["guide_index"]) for r in every}
-        never = ~np.any(np.stack(list(guided.values())), axis=0)
-        if not never.any():
-            print(f"{env}: every task is guided in some dgcrl run ({len(every)} runs).\n")
-            continue
+        plain = [guided[r.key] for r in every if not r.variant]
+        never = ~np.any(np.stack(plain), axis=0) if plain else np.zeros(every[0].tasks, dtype=bool)
         tasks = ", ".join(str(i + 1) for i in np.flatnonzero(never))
-        print(f"{env}: no dgcrl run ({len(every)} runs) guides task(s) {tasks}.\n")
+        if not never.any():
+            print(f"{env}: every task is guided in some main run ({len(plain)} runs).\n")
+            continue
+        if never.sum() > SHOWN:
+            print(f"{env}: no main run ({len(plain)} runs) guides tasks {tasks} ({never.sum()} "
+                  "tasks; not tabulated).\n")
+            continue
+        print(f"{env}: no main run ({len(plain)} runs) guides task(s) {tasks}; every dgcrl run "
+              "there:\n")
         print("| run | seed | guided tasks | p_i(i Delta) there | p_i(T) there | AP | AP without them "
               "| forgetting | forgetting without them |")
         print("|---|---:|---:|---|---|---:|---:|---:|---:|")
