@@ -31,6 +31,7 @@ python -m dgcrl_ref report $RUNS --paper --forgetting last-episode > $N/table_la
 python -m dgcrl_ref report $RUNS --paper --layout replay > $N/table_replay.md
 python -m dgcrl_ref report $RUNS --paper --layout sensitivity > $N/table_sensitivity.md
 python -m dgcrl_ref report $RUNS --paper --layout ablation-reset > $N/table_ablation.md
+python -m dgcrl_ref report $RUNS --paper --layout curriculum > $N/table_curriculum.md   # the readings of Algorithm 1
 python -m dgcrl_ref.report.figure $RUNS --out $N/returns
 python -m dgcrl_ref.report.curriculum $RUNS --out $N/curriculum
 G=results/navigation-v1/gated-ft.md   # navigation-v1's FT by task group, with the table's FT_i
