@@ -30,6 +30,10 @@ python -m dgcrl_ref sweep --envs navigation-v3 --methods dgcrl etr --seeds 6 14 
 python -m dgcrl_ref sweep --envs navigation-v3 --methods dgcrl --reset none --seeds 6 14 20 \
     --demos paper-level --no-reference --out $S/nav3-reset-none --noise-scale bound --jobs 2 --quiet
 # The studies under the released loop (issue #25), so that the three versions' sensitivity and
-# ablation tables compare one reading: nav3-studies above ran the per-episode one.
-python -m dgcrl_ref sweep ablation-reset sensitivity-demos --envs navigation-v3 --seeds 6 14 20 \
+# ablation tables compare one reading: nav3-studies above ran the per-episode one. Two sweeps
+# (the reset ablation; the sensitivity study), so that two one-job drivers can run them side by
+# side (two drivers cannot share a folder).
+python -m dgcrl_ref sweep ablation-reset --envs navigation-v3 --seeds 6 14 20 \
     --demos paper-level --out $S/nav3-released-studies --noise-scale bound --jobs 2 --quiet
+python -m dgcrl_ref sweep sensitivity-demos --envs navigation-v3 --seeds 6 14 20 \
+    --demos paper-level --out $S/nav3-released-studies-b --noise-scale bound --jobs 2 --quiet

@@ -21,7 +21,7 @@ for d in results/navigation-v1/campaign $B1/nav1-main $B1/nav1-baselines results
          results/navigation-v2/campaign \
          $V3/campaign/nav3-baselines \
          $V3/campaign/nav3-main/navigation-v3/itr $V3/released-loop/nav3-faithful $V3/released-loop/nav3-reset-none \
-         $V3/released-loop/nav3-released-studies \
+         $V3/released-loop/nav3-released-studies $V3/released-loop/nav3-released-studies-b \
          results/baselines-navigation/baselines-navigation \
          results/baselines-navigation/baselines-navigation-adaptive; do
     if [ -d $d ]; then RUNS="$RUNS $d"; fi   # a campaign with no finished run yet has no folder
