@@ -21,7 +21,7 @@ import numpy as np
 
 from dgcrl_ref import metrics
 from dgcrl_ref.io import load_npz
-from dgcrl_ref.report.runs import Run, load_runs
+from dgcrl_ref.report.runs import Run, groups, load_runs
 from dgcrl_ref.report.variants import label
 from dgcrl_ref.trace import tasks_guided
 
@@ -40,10 +40,11 @@ readings); AP = mean_i p_i(T), forgetting = mean_i [p_i(i Delta) - p_i(T)].
 
 
 def dgcrl_runs(runs: list[Run], env: str, plain_only: bool) -> list[Run]:
-    """The env's finished dgcrl runs (only the plain ones when ``plain_only``), by variant and seed."""
-    chosen = [r for r in runs if r.env == env and r.method == "dgcrl" and r.finished
-              and (not plain_only or not r.variant)]
-    return sorted(chosen, key=lambda r: (r.variant, r.seed))
+    """The env's finished dgcrl runs (only the plain ones when ``plain_only``), in the report's
+    order (:func:`dgcrl_ref.report.runs.groups`: plain first, then by variant; by seed)."""
+    return [r for (e, method, variant), group in groups(runs).items()
+            if e == env and method == "dgcrl" and not (plain_only and variant)
+            for r in group if r.finished]
 
 
 def departures_table(runs: list[Run], envs: list[str]) -> None:
